@@ -1,0 +1,150 @@
+"""Loader for measured probe series kept under ``data/experiments/``.
+
+Format (see ``data/experiments/README.md``): one CSV per series with columns
+``time_s,pressure_pa`` or ``phase,pressure_pa`` (phase in [0, 1) of the forcing period), plus a
+YAML file with the same stem holding the metadata keys ``source``, ``sensor``, ``case``,
+``period_s``, ``phase_averaged``, ``alignment`` and ``units`` (``"Pa"``).
+
+The measured Hu-Kashiwagi-Kishev (2004) series are not in the project yet, so
+:func:`find_measured_series` currently returns ``None`` for every case. Measured data must never
+be fabricated or digitised approximately without a cited source.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import yaml
+
+EXPERIMENTS_DIR = Path(__file__).resolve().parents[2] / "data" / "experiments"
+"""Default folder searched for measured series."""
+
+REQUIRED_METADATA_KEYS = (
+    "source",
+    "sensor",
+    "case",
+    "period_s",
+    "phase_averaged",
+    "alignment",
+    "units",
+)
+"""Keys every metadata YAML must define."""
+
+_TIME_COLUMNS = ["time_s", "pressure_pa"]
+_PHASE_COLUMNS = ["phase", "pressure_pa"]
+
+
+@dataclass(frozen=True)
+class MeasuredSeries:
+    """A measured pressure series and its metadata.
+
+    ``abscissa`` is time in s (``kind == "time"``) or phase in [0, 1) of ``period_s``
+    (``kind == "phase"``); ``pressure`` is gauge pressure in Pa.
+    """
+
+    abscissa: np.ndarray
+    pressure: np.ndarray
+    metadata: dict[str, Any]
+    kind: str
+    csv_path: Path | None = field(default=None, compare=False)
+
+    @property
+    def period(self) -> float:
+        """Forcing period of the series, s (metadata ``period_s``)."""
+        return float(self.metadata["period_s"])
+
+    @property
+    def time(self) -> np.ndarray:
+        """Time in s; for a phase series, phase x period (one period starting at 0)."""
+        if self.kind == "time":
+            return self.abscissa
+        return self.abscissa * self.period
+
+
+def _validate_metadata(metadata: Any, where: Path) -> dict[str, Any]:
+    if not isinstance(metadata, dict):
+        raise ValueError(f"{where}: metadata must be a mapping of keys to values")
+    for key in REQUIRED_METADATA_KEYS:
+        if key not in metadata or metadata[key] is None or metadata[key] == "":
+            raise ValueError(f"{where}: metadata key {key!r} is missing or empty")
+    if metadata["units"] != "Pa":
+        raise ValueError(f"{where}: metadata key 'units' must be 'Pa', got {metadata['units']!r}")
+    if not isinstance(metadata["phase_averaged"], bool):
+        raise ValueError(f"{where}: metadata key 'phase_averaged' must be true or false")
+    period = metadata["period_s"]
+    if isinstance(period, bool) or not isinstance(period, int | float) or not period > 0:
+        raise ValueError(f"{where}: metadata key 'period_s' must be a number > 0, got {period!r}")
+    return dict(metadata)
+
+
+def load_measured_series(csv_path: str | Path) -> MeasuredSeries:
+    """Load one measured series (CSV plus same-stem ``.yaml`` metadata) and validate it.
+
+    Raises ValueError naming the offending key or column when the metadata lacks a required
+    key, the units are not Pa, the columns are neither ``time_s,pressure_pa`` nor
+    ``phase,pressure_pa``, values are not finite, the abscissa is not strictly increasing, or a
+    phase lies outside [0, 1). FileNotFoundError when the metadata file is absent.
+    """
+    csv_path = Path(csv_path)
+    meta_path = csv_path.with_suffix(".yaml")
+    if not meta_path.exists():
+        raise FileNotFoundError(f"metadata file {meta_path} for {csv_path} not found")
+    with meta_path.open(encoding="utf-8") as stream:
+        metadata = _validate_metadata(yaml.safe_load(stream), meta_path)
+
+    table = pd.read_csv(csv_path)
+    columns = [str(name).strip() for name in table.columns]
+    if columns == _TIME_COLUMNS:
+        kind = "time"
+    elif columns == _PHASE_COLUMNS:
+        kind = "phase"
+    else:
+        raise ValueError(
+            f"{csv_path}: columns must be {_TIME_COLUMNS} or {_PHASE_COLUMNS}, found {columns}"
+        )
+    values = table.to_numpy(dtype=float)
+    if values.shape[0] < 2 or not np.all(np.isfinite(values)):
+        raise ValueError(f"{csv_path}: need at least 2 rows of finite values")
+    abscissa, pressure = values[:, 0].copy(), values[:, 1].copy()
+    if np.any(np.diff(abscissa) <= 0.0):
+        raise ValueError(f"{csv_path}: column {columns[0]!r} must be strictly increasing")
+    if kind == "phase" and (abscissa[0] < 0.0 or abscissa[-1] >= 1.0):
+        raise ValueError(f"{csv_path}: column 'phase' must lie in [0, 1)")
+    return MeasuredSeries(abscissa, pressure, metadata, kind, csv_path)
+
+
+def find_measured_series(
+    case: str, sensor: str = "P1", root: str | Path | None = None
+) -> MeasuredSeries | None:
+    """Find the measured series for ``case`` and ``sensor`` under ``root``.
+
+    ``root`` defaults to ``data/experiments/``. Every ``*.yaml`` with a same-stem ``.csv``
+    below ``root`` is examined; the one whose metadata ``case`` and ``sensor`` match is loaded
+    with :func:`load_measured_series`. Returns ``None`` when there is none (the current
+    situation for the Hu-Kashiwagi-Kishev experiment); ValueError if several match.
+    """
+    root = EXPERIMENTS_DIR if root is None else Path(root)
+    if not root.is_dir():
+        return None
+    matches = []
+    for meta_path in sorted(root.rglob("*.yaml")):
+        csv_path = meta_path.with_suffix(".csv")
+        if not csv_path.exists():
+            continue
+        with meta_path.open(encoding="utf-8") as stream:
+            metadata = yaml.safe_load(stream)
+        if (
+            isinstance(metadata, dict)
+            and str(metadata.get("case")) == case
+            and str(metadata.get("sensor")) == sensor
+        ):
+            matches.append(csv_path)
+    if not matches:
+        return None
+    if len(matches) > 1:
+        raise ValueError(f"several measured series for case {case!r}, sensor {sensor!r}: {matches}")
+    return load_measured_series(matches[0])
