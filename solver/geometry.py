@@ -1,0 +1,135 @@
+"""Initial particle arrangement: fluid blocks, wall and dummy layers, and the lattice constants.
+
+All particles sit on square lattices of spacing ``l0``.  The tank interior is the rectangle
+``[0, length] x [0, height]``; the wall surface is the boundary of that rectangle and the first
+layer of wall particles lies half a spacing outside it, so an undisturbed fluid particle next to a
+wall sees the same lattice as one in the bulk.  Wall layers closest to the fluid take part in the
+pressure Poisson equation (eq. 6); the outer dummy layers only complete the number density (eq. 5).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from solver.kinds import DUMMY, FLUID, WALL
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """Constants of the ideal initial lattice (computed, never hard-coded)."""
+
+    l0: float
+    re_number_density: float  #: m
+    re_gradient: float  #: m
+    re_laplacian: float  #: m
+    n0_number_density: float  #: eq. (5) on the ideal lattice, radius re_number_density
+    n0_gradient: float  #: eq. (5) on the ideal lattice, radius re_gradient
+    n0_laplacian: float  #: eq. (5) on the ideal lattice, radius re_laplacian
+    lambda_laplacian: float  #: m^2, the lambda of eq. (3)
+
+
+def kernel_weight(r, re):
+    """Kernel of eq. (2): ``w = re/r - 1`` for ``0 < r <= re``, else 0 (numpy, vectorised)."""
+    r = np.asarray(r, dtype=float)
+    out = np.zeros_like(r)
+    inside = (r > 0.0) & (r <= re)
+    out[inside] = re / r[inside] - 1.0
+    return out
+
+
+def lattice_constants(l0, re_number_density, re_gradient, re_laplacian, dim=2):
+    """n0 (eq. 5) and lambda (eq. 3) of a particle in an ideal square lattice of spacing l0.
+
+    ``lambda = sum_j w(r_ij) r_ij^2 / sum_j w(r_ij)`` (Koshizuka & Oka 1996), the constant
+    that makes eq. (3) reproduce the analytical Laplacian.  The radii are given in metres.
+    """
+    if dim != 2:
+        raise ValueError("only 2D lattices are supported")
+    reach = int(np.ceil(max(re_number_density, re_gradient, re_laplacian) / l0)) + 1
+    i, j = np.meshgrid(np.arange(-reach, reach + 1), np.arange(-reach, reach + 1))
+    r = l0 * np.hypot(i, j).ravel()
+    r = r[r > 0.0]
+    w_lap = kernel_weight(r, re_laplacian)
+    return Lattice(
+        l0=l0,
+        re_number_density=re_number_density,
+        re_gradient=re_gradient,
+        re_laplacian=re_laplacian,
+        n0_number_density=float(kernel_weight(r, re_number_density).sum()),
+        n0_gradient=float(kernel_weight(r, re_gradient).sum()),
+        n0_laplacian=float(w_lap.sum()),
+        lambda_laplacian=float((w_lap * r**2).sum() / w_lap.sum()),
+    )
+
+
+def _axis_points(extent, l0, layers):
+    """Lattice coordinates along one axis: inside points and the layer index (-1 inside).
+
+    Inside points are ``(i + 1/2) l0`` below ``extent``; wall layers ``k = 0, 1, ...`` lie at
+    ``-(k + 1/2) l0`` and ``extent + (k + 1/2) l0``.
+    """
+    n_inside = int(np.floor(extent / l0 + 1e-9))
+    inside = (np.arange(n_inside) + 0.5) * l0
+    k = np.arange(layers)
+    low = -(k + 0.5) * l0
+    high = extent + (k + 0.5) * l0
+    coords = np.concatenate([low[::-1], inside, high])
+    layer = np.concatenate([k[::-1], np.full(n_inside, -1), k])
+    side = np.concatenate([np.full(layers, -1), np.zeros(n_inside, int), np.full(layers, 1)])
+    return coords, layer, side
+
+
+def build_particles(scene):
+    """Initial positions and kinds of all particles of a resolved scene.
+
+    Returns ``(position (N, 2), kind (N,) int8)``: fluid particles at the lattice points inside any
+    fluid block (``x0 < x < x1``, ``y0 < y < y1``), then ``tank.wall_layers`` wall layers and
+    ``tank.dummy_layers`` dummy layers around the floor, the side walls and (if ``tank.roof``) the
+    roof, corners included.
+    """
+    tank = scene["tank"]
+    l0 = scene["resolution"]["l0"]
+    layers = tank["wall_layers"] + tank["dummy_layers"]
+    xs, x_layer, _ = _axis_points(tank["length"], l0, layers)
+    ys, y_layer, y_side = _axis_points(tank["height"], l0, layers)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    lx, ly = np.meshgrid(x_layer, y_layer, indexing="ij")
+    _, side_y = np.meshgrid(x_layer, y_side, indexing="ij")
+    layer = np.maximum(lx, ly)
+
+    fluid = np.zeros(gx.shape, bool)
+    for block in scene["fluid"]["blocks"]:
+        fluid |= (gx > block["x0"]) & (gx < block["x1"]) & (gy > block["y0"]) & (gy < block["y1"])
+    fluid &= layer < 0
+
+    solid = layer >= 0
+    if not tank["roof"]:
+        # open tank: no roof layers, side walls end at the tank height
+        solid &= side_y <= 0
+    wall = solid & (layer < tank["wall_layers"])
+    dummy = solid & (layer >= tank["wall_layers"])
+
+    position = np.concatenate(
+        [np.column_stack([g[mask] for g in (gx, gy)]) for mask in (fluid, wall, dummy)]
+    )
+    kind = np.concatenate(
+        [
+            np.full(int(fluid.sum()), FLUID, np.int8),
+            np.full(int(wall.sum()), WALL, np.int8),
+            np.full(int(dummy.sum()), DUMMY, np.int8),
+        ]
+    )
+    return np.ascontiguousarray(position), kind
+
+
+def tank_bounds(scene):
+    """Outer edge of the wall envelope ``(xmin, xmax, ymin, ymax)``: beyond it a particle has left.
+
+    An open tank has no roof: the upper bound is then the tank height plus its length and height
+    (room for a splash to rise and fall back).
+    """
+    tank = scene["tank"]
+    l0 = scene["resolution"]["l0"]
+    margin = (tank["wall_layers"] + tank["dummy_layers"]) * l0
+    top = tank["height"] + margin if tank["roof"] else 2.0 * tank["height"] + tank["length"]
+    return -margin, tank["length"] + margin, -margin, top

@@ -1,0 +1,66 @@
+"""Blow-up checks: a run that goes unstable stops itself and says why and when."""
+
+import numba
+import numpy as np
+
+from solver.kinds import FLUID
+
+OK = 0
+NOT_FINITE = 1
+LEFT_TANK = 2
+TOO_FAST = 3
+
+REASONS = {
+    NOT_FINITE: "non-finite position, velocity or pressure",
+    LEFT_TANK: "a particle left the tank",
+    TOO_FAST: "a particle exceeded the speed bound",
+}
+
+
+@numba.njit(cache=True)
+def check_state(position, velocity, pressure, kind, xmin, xmax, ymin, ymax, max_speed):
+    """First problem found among the fluid particles: ``(code, particle index)``; (OK, -1) if none.
+
+    NaN/Inf anywhere, a fluid particle beyond the outer edge of the wall layers, or a fluid speed
+    above ``max_speed``.
+    """
+    vmax2 = max_speed * max_speed
+    for i in range(position.shape[0]):
+        if not (np.isfinite(position[i, 0]) and np.isfinite(position[i, 1])):
+            return NOT_FINITE, i
+        if not np.isfinite(pressure[i]):
+            return NOT_FINITE, i
+        if kind[i] != FLUID:
+            continue
+        if not (np.isfinite(velocity[i, 0]) and np.isfinite(velocity[i, 1])):
+            return NOT_FINITE, i
+        x = position[i, 0]
+        y = position[i, 1]
+        if x < xmin or x > xmax or y < ymin or y > ymax:
+            return LEFT_TANK, i
+        if velocity[i, 0] ** 2 + velocity[i, 1] ** 2 > vmax2:
+            return TOO_FAST, i
+    return OK, -1
+
+
+@numba.njit(parallel=True, cache=True)
+def limit_speed(velocity, kind, speed_cap):
+    """Scale down every fluid velocity above ``speed_cap`` to ``speed_cap``; returns how many.
+
+    The treatment of splashing particles: the Courant time step is floored at ``dt_min``, and a
+    particle faster than ``cfl l0 / dt_min`` (typically a lone droplet excited by a collision or a
+    spurious pressure spike) is slowed to that speed instead of collapsing the time step of the
+    whole run.  The count is recorded per output sample so its effect stays visible.
+    """
+    count = 0
+    cap2 = speed_cap * speed_cap
+    for i in numba.prange(velocity.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        v2 = velocity[i, 0] ** 2 + velocity[i, 1] ** 2
+        if v2 > cap2:
+            s = speed_cap / np.sqrt(v2)
+            velocity[i, 0] *= s
+            velocity[i, 1] *= s
+            count += 1
+    return count

@@ -1,0 +1,203 @@
+"""One step of the original MPS method (Koshizuka & Oka 1996; Sueyoshi et al. eqs. 4-7).
+
+The sequence (driven by :mod:`solver.simulation`):
+
+1. :func:`explicit_step`, eq. (4): ``u* = u^n + dt (g + nu lap u^n)`` with eq. (3), then
+   ``r* = r^n + dt u*`` (fluid particles only; walls are fixed in the tank frame).
+2. :func:`collide`: the collision model of the Koshizuka-lab sample code keeps particles from
+   interpenetrating (pairs closer than ``distance * l0`` that approach each other exchange momentum
+   with a coefficient of restitution).
+3. Number density at ``r*`` (eq. 5), free surface and pressure Poisson equation (eq. 6): see
+   :mod:`solver.pressure`.
+4. :func:`correct`, eq. (7): ``u^{n+1} = u* - dt/rho grad P^{n+1}`` with the gradient model eq. (1)
+   in which ``phi_i`` is replaced by the minimum pressure among the neighbours of ``i`` (Koshizuka
+   & Oka 1996): every pair then repels, which keeps the particle distribution stable.  Finally
+   ``r^{n+1} = r* + dt (u^{n+1} - u*)``, i.e. ``r^n + dt u^{n+1}``.
+"""
+
+import numba
+import numpy as np
+from numba import prange
+
+from solver.kinds import DUMMY, FLUID
+from solver.operators import DIM, weight
+
+
+@numba.njit(parallel=True, cache=True)
+def explicit_step(
+    position,
+    velocity,
+    kind,
+    start,
+    index,
+    re_laplacian,
+    laplacian_coef,
+    viscosity,
+    gx,
+    gy,
+    dt,
+    accel,
+):
+    """Eq. (4) in place: viscosity by eq. (3) (walls at rest in the tank frame) plus body force.
+
+    ``laplacian_coef = 2d / (lambda n0)``; ``(gx, gy)`` is the body force per unit mass (gravity
+    plus, in a moving tank, the inertial force of the tank-fixed frame).  The viscous term reads the
+    velocities of step n, so it is computed for all particles (into the (N, 2) scratch ``accel``)
+    before any is updated.
+    """
+    n = position.shape[0]
+    if viscosity > 0.0:
+        for i in prange(n):
+            if kind[i] != FLUID:
+                continue
+            xi = position[i, 0]
+            yi = position[i, 1]
+            sx = 0.0
+            sy = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = index[k]
+                w = weight(np.hypot(position[j, 0] - xi, position[j, 1] - yi), re_laplacian)
+                if w == 0.0:
+                    continue
+                sx += w * (velocity[j, 0] - velocity[i, 0])
+                sy += w * (velocity[j, 1] - velocity[i, 1])
+            accel[i, 0] = viscosity * laplacian_coef * sx
+            accel[i, 1] = viscosity * laplacian_coef * sy
+    else:
+        accel[:] = 0.0
+    for i in prange(n):
+        if kind[i] != FLUID:
+            continue
+        velocity[i, 0] += dt * (gx + accel[i, 0])
+        velocity[i, 1] += dt * (gy + accel[i, 1])
+        position[i, 0] += dt * velocity[i, 0]
+        position[i, 1] += dt * velocity[i, 1]
+
+
+@numba.njit(parallel=True, cache=True)
+def collide(position, velocity, kind, start, index, distance, restitution, dt, scratch):
+    """Collision model (Koshizuka-lab MPS sample code; Koshizuka et al. 2018, sec. 2.3).
+
+    For a fluid particle ``i`` and any neighbour ``j`` closer than ``distance`` that approaches it,
+    the relative normal velocity is reversed with coefficient ``restitution`` for equal masses
+    (wall particles do not move).  Updates are gathered into ``scratch`` first (Jacobi style, so
+    the result does not depend on the particle order), then the positions move by the velocity
+    change times ``dt``.  Returns the number of fluid particles that collided.
+    """
+    n = position.shape[0]
+    count = 0
+    for i in prange(n):
+        scratch[i, 0] = velocity[i, 0]
+        scratch[i, 1] = velocity[i, 1]
+        if kind[i] != FLUID:
+            continue
+        xi = position[i, 0]
+        yi = position[i, 1]
+        hit = 0
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            if kind[j] == DUMMY:
+                continue
+            dx = position[j, 0] - xi
+            dy = position[j, 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 >= distance * distance or r2 == 0.0:
+                continue
+            r = np.sqrt(r2)
+            du = velocity[i, 0] - velocity[j, 0]
+            dv = velocity[i, 1] - velocity[j, 1]
+            approach = (du * dx + dv * dy) / r
+            if approach > 0.0:
+                # equal masses: velocity change (1 + e) m_j / (m_i + m_j) * approach along r_ij
+                impulse = 0.5 * (1.0 + restitution) * approach
+                scratch[i, 0] -= impulse * dx / r
+                scratch[i, 1] -= impulse * dy / r
+                hit = 1
+        count += hit
+    for i in prange(n):
+        if kind[i] != FLUID:
+            continue
+        position[i, 0] += dt * (scratch[i, 0] - velocity[i, 0])
+        position[i, 1] += dt * (scratch[i, 1] - velocity[i, 1])
+        velocity[i, 0] = scratch[i, 0]
+        velocity[i, 1] = scratch[i, 1]
+    return count
+
+
+@numba.njit(parallel=True, cache=True)
+def correct(
+    position,
+    velocity,
+    kind,
+    pressure,
+    start,
+    index,
+    re_gradient,
+    n0,
+    local,
+    use_minimum,
+    density,
+    dt,
+    scratch,
+):
+    """Eq. (7) with the gradient model eq. (1) and the neighbourhood minimum pressure.
+
+    For a fluid particle ``i``: ``P_min = min(P_i, P_j)`` over the non-dummy neighbours within
+    ``re_gradient``; ``grad P_i = (d / N_i) sum_j w (P_j - P_min) r_ij / |r_ij|^2`` with
+    ``N_i = n0``
+    (Koshizuka & Oka) or the local weight sum (``local``, eq. 1 as printed); without
+    ``use_minimum`` the reference is ``P_i`` as printed in eq. (1).  Then
+    ``u^{n+1} = u* - dt/rho grad P`` and ``r^{n+1} = r* + dt (u^{n+1} - u*)``.
+    The velocity changes go to the (N, 2) ``scratch`` first: positions must not move while other
+    particles still read them.  Returns the largest fluid speed after the correction (m/s).
+    """
+    n = position.shape[0]
+    for i in prange(n):
+        if kind[i] != FLUID:
+            continue
+        xi = position[i, 0]
+        yi = position[i, 1]
+        pmin = pressure[i]
+        for k in range(start[i], start[i + 1] if use_minimum else start[i]):
+            j = index[k]
+            if kind[j] == DUMMY:
+                continue
+            r = np.hypot(position[j, 0] - xi, position[j, 1] - yi)
+            if r < re_gradient and pressure[j] < pmin:
+                pmin = pressure[j]
+        gx = 0.0
+        gy = 0.0
+        wsum = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            if kind[j] == DUMMY:
+                continue
+            dx = position[j, 0] - xi
+            dy = position[j, 1] - yi
+            r2 = dx * dx + dy * dy
+            w = weight(np.sqrt(r2), re_gradient)
+            if w == 0.0:
+                continue
+            f = w * (pressure[j] - pmin) / r2
+            gx += f * dx
+            gy += f * dy
+            wsum += w
+        norm = wsum if local else n0
+        if norm > 0.0:
+            gx *= DIM / norm
+            gy *= DIM / norm
+        else:
+            gx = 0.0
+            gy = 0.0
+        scratch[i, 0] = -dt / density * gx
+        scratch[i, 1] = -dt / density * gy
+    vmax2 = 0.0
+    for i in prange(n):
+        if kind[i] != FLUID:
+            continue
+        velocity[i, 0] += scratch[i, 0]
+        velocity[i, 1] += scratch[i, 1]
+        position[i, 0] += dt * scratch[i, 0]
+        position[i, 1] += dt * scratch[i, 1]
+        vmax2 = max(vmax2, velocity[i, 0] ** 2 + velocity[i, 1] ** 2)
+    return np.sqrt(vmax2)

@@ -1,0 +1,209 @@
+"""Output: sample buffers, the xarray Dataset with CF attributes, and atomic netCDF writing."""
+
+import json
+import os
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+import solver
+
+TIMERS = ("neighbours", "explicit", "pressure_assembly", "pressure_solve", "subflow", "output")
+
+#: (units, long_name) of every time series variable
+VARIABLES = {
+    "pressure": ("Pa", "wall pressure at the probe (the method's pressure)"),
+    "pressure_mps": ("Pa", "wall pressure at the probe from the MPS pressure of eq. (6)"),
+    "water_level": ("m", "free-surface height above the floor at the gauge"),
+    "surge_front": ("m", "dam-break surge front position from the back wall"),
+    "dt": ("s", "time step of the last step before the sample"),
+    "pressure_iterations": ("1", "mean pressure-solver iterations per step since the last sample"),
+    "kinetic_energy": ("J m-1", "fluid kinetic energy per unit depth in the tank frame"),
+    "potential_energy": ("J m-1", "fluid potential energy per unit depth above the floor"),
+    "max_speed": ("m s-1", "largest fluid particle speed in the tank frame"),
+    "free_surface_particles": ("1", "number of free-surface (Dirichlet) particles"),
+    "fluid_particles": ("1", "number of fluid particles"),
+    "speed_limited_particles": (
+        "1",
+        "fluid particles slowed to the speed cap since the last sample",
+    ),
+    "steps": ("1", "time steps taken up to the sample"),
+}
+
+SNAPSHOT_VARIABLES = {
+    "particle_x": ("m", "particle x position in the tank frame"),
+    "particle_y": ("m", "particle y position in the tank frame"),
+    "particle_u": ("m s-1", "particle x velocity in the tank frame"),
+    "particle_v": ("m s-1", "particle y velocity in the tank frame"),
+    "particle_pressure": ("Pa", "particle pressure (the method's pressure)"),
+    "particle_pressure_mps": ("Pa", "particle pressure from the MPS pressure of eq. (6)"),
+}
+
+
+def git_revision():
+    """The git SHA of the solver's checkout (with ``-dirty``), or ``unknown``."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        sha = subprocess.run(
+            ["git", "-C", str(root), "describe", "--always", "--dirty", "--abbrev=12"],
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=True,
+        ).stdout.strip()
+        return sha or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+class Recorder:
+    """Preallocated buffers for the output samples and snapshots of one run."""
+
+    def __init__(self, scene, n_fluid, subflow=False):
+        self.scene = scene
+        t = scene["time"]
+        self.n_samples = int(np.floor(t["end"] / t["output_interval"] + 1e-9)) + 1
+        self.interval = t["output_interval"]
+        self.probe_names = list(scene["probes"])
+        self.probe_x = np.array([p["x"] for p in scene["probes"].values()], float)
+        self.probe_y = np.array([p["y"] for p in scene["probes"].values()], float)
+        self.gauge_names = list(scene["gauges"])
+        self.gauge_x = np.array([g["x"] for g in scene["gauges"].values()], float)
+        ns, npr, ng = self.n_samples, len(self.probe_names), len(self.gauge_names)
+        self.pressure = np.full((ns, npr), np.nan)
+        self.pressure_mps = np.full((ns, npr), np.nan) if subflow else None
+        self.water_level = np.full((ns, ng), np.nan)
+        self.surge_front = np.full(ns, np.nan) if scene["outputs"]["surge_front"] else None
+        self.diagnostics = {
+            name: np.full(ns, np.nan)
+            for name in (
+                "dt",
+                "pressure_iterations",
+                "kinetic_energy",
+                "potential_energy",
+                "max_speed",
+                "free_surface_particles",
+            )
+        }
+        self.speed_limited = np.zeros(ns, np.int64)
+        self.steps = np.zeros(ns, np.int64)
+        self.n_fluid = n_fluid
+        self.snapshot_times = np.array(sorted(scene["snapshots"]), float)
+        nsnap = len(self.snapshot_times)
+        self.snapshot_taken_at = np.full(nsnap, np.nan)
+        self.snapshots = {
+            name: np.full((nsnap, n_fluid), np.nan)
+            for name in SNAPSHOT_VARIABLES
+            if subflow or name != "particle_pressure_mps"
+        }
+        self.attrs = {}
+
+    def record_diagnostics(self, k, **values):
+        for name, value in values.items():
+            self.diagnostics[name][k] = value
+
+    def record_snapshot(self, k, **fields):
+        for name, values in fields.items():
+            self.snapshots["particle_" + name][k] = values
+
+    def finish(self, samples, snapshots, status, steps, wall_time, timers, rebuilds, particles):
+        self.samples = samples
+        self.snapshots_taken = snapshots
+        sc = self.scene
+        self.attrs = {
+            "title": f"MPS run of scene {sc['name']}",
+            "Conventions": "CF-1.10",
+            "scene": sc["name"],
+            "method": sc["method"],
+            "l0": sc["resolution"]["l0"],
+            "l0_units": "m",
+            "scene_json": json.dumps(sc, sort_keys=True),
+            "solver_version": f"{solver.__version__}+{git_revision()}",
+            "steps": int(steps),
+            "wall_time_s": float(wall_time),
+            "status": status,
+            "particles": int(particles),
+            "fluid_particles": int(self.n_fluid),
+            "neighbour_rebuilds": int(rebuilds),
+            "particle_steps_per_s": float(particles * steps / wall_time) if wall_time > 0 else 0.0,
+        }
+        for name, seconds in timers.items():
+            self.attrs[f"time_{name}_s"] = float(seconds)
+
+    def to_dataset(self):
+        """The run as an ``xarray.Dataset`` (samples after a blow-up are dropped)."""
+        k = self.samples
+        time = np.arange(k) * self.interval
+        coords = {
+            "time": ("time", time, {"units": "s", "long_name": "simulated time", "axis": "T"}),
+            "probe": ("probe", np.array(self.probe_names, dtype=object), {"long_name": "probe"}),
+            "gauge": ("gauge", np.array(self.gauge_names, dtype=object), {"long_name": "gauge"}),
+            "probe_x": ("probe", self.probe_x, {"units": "m", "long_name": "probe x position"}),
+            "probe_y": ("probe", self.probe_y, {"units": "m", "long_name": "probe y position"}),
+            "gauge_x": ("gauge", self.gauge_x, {"units": "m", "long_name": "gauge x position"}),
+        }
+        data = {
+            "pressure": (("time", "probe"), self.pressure[:k]),
+            "water_level": (("time", "gauge"), self.water_level[:k]),
+            "fluid_particles": ("time", np.full(k, self.n_fluid, np.int64)),
+            "speed_limited_particles": ("time", self.speed_limited[:k]),
+            "steps": ("time", self.steps[:k]),
+        }
+        if self.pressure_mps is not None:
+            data["pressure_mps"] = (("time", "probe"), self.pressure_mps[:k])
+        if self.surge_front is not None:
+            data["surge_front"] = ("time", self.surge_front[:k])
+        for name, values in self.diagnostics.items():
+            data[name] = ("time", values[:k])
+        if len(self.snapshot_times):
+            s = self.snapshots_taken
+            coords["snapshot_time"] = (
+                "snapshot",
+                self.snapshot_taken_at[:s],
+                {"units": "s", "long_name": "time of the snapshot (first step end at or after it)"},
+            )
+            coords["snapshot_requested_time"] = (
+                "snapshot",
+                self.snapshot_times[:s],
+                {"units": "s", "long_name": "snapshot time asked for by the scene"},
+            )
+            for name, values in self.snapshots.items():
+                data[name] = (("snapshot", "particle"), values[:s])
+        ds = xr.Dataset(
+            {name: (dims, values) for name, (dims, values) in data.items()}, coords=coords
+        )
+        for name in ds.data_vars:
+            units, long_name = {**VARIABLES, **SNAPSHOT_VARIABLES}[name]
+            ds[name].attrs.update(units=units, long_name=long_name)
+        ds.attrs.update(self.attrs)
+        return ds
+
+
+def split_snapshots(ds):
+    """``(series, snapshots)``: the time series and the particle snapshots as two datasets."""
+    snapshot_vars = [v for v in ds.data_vars if "snapshot" in ds[v].dims]
+    series = ds.drop_vars(snapshot_vars + [c for c in ds.coords if "snapshot" in ds[c].dims])
+    snapshots = ds[snapshot_vars] if snapshot_vars else None
+    if snapshots is not None:
+        snapshots.attrs.update(ds.attrs)
+    return series, snapshots
+
+
+def write_netcdf(ds, path):
+    """Write ``ds`` to ``path`` atomically: a temporary file in the same folder, then a rename.
+
+    A failed write (disk full, unwritable folder) leaves no partial file behind.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

@@ -1,0 +1,114 @@
+"""Measurements: wall-pressure probes, water-level gauges and the dam-break surge front.
+
+Each estimator is one definition, used for every method, so the methods are compared on the same
+footing.  Lengths are in metres; ``l0`` is the particle spacing.
+"""
+
+import numba
+import numpy as np
+
+from solver.kinds import DUMMY, FLUID
+
+
+@numba.njit(cache=True)
+def probe_pressure(position, kind, pressure, probe_x, probe_y, radius, out):
+    """Wall pressure at each probe point: a kernel-weighted average of the particle pressures.
+
+    ``p = sum_j W_j p_j / sum_j W_j`` with ``W_j = (1 - r_j / R)^2`` over the fluid and wall
+    particles (those that carry a pressure of the Poisson equation) within ``R = radius`` of the
+    probe point.  The probe point lies on the wall surface, so the disc holds fluid particles on
+    one side and wall particles on the other: for a linear (hydrostatic) pressure field the average
+    is the value at the point.  A dry probe reads 0 (free-surface and dry wall particles carry
+    p = 0).  The smooth weight, finite at r = 0, keeps the reading from jumping when a particle
+    crosses the probe point.
+    """
+    for p in range(probe_x.shape[0]):
+        num = 0.0
+        den = 0.0
+        for i in range(position.shape[0]):
+            if kind[i] == DUMMY:
+                continue
+            r = np.hypot(position[i, 0] - probe_x[p], position[i, 1] - probe_y[p])
+            if r < radius:
+                w = (1.0 - r / radius) ** 2
+                num += w * pressure[i]
+                den += w
+        out[p] = num / den if den > 0.0 else 0.0
+
+
+@numba.njit(cache=True)
+def _connected_extent(values, start_limit, gap):
+    """Sorted scan: the largest value reachable from the first one with steps of at most ``gap``.
+
+    Returns -inf when the smallest value is above ``start_limit`` (nothing connected to the wall).
+    """
+    if values.shape[0] == 0:
+        return -np.inf
+    v = np.sort(values)
+    if v[0] > start_limit:
+        return -np.inf
+    top = v[0]
+    for k in range(1, v.shape[0]):
+        if v[k] - top > gap:
+            break
+        top = v[k]
+    return top
+
+
+@numba.njit(cache=True)
+def water_level(position, kind, gauge_x, halfwidth, gap, l0, out):
+    """Free-surface height at each gauge, ignoring detached droplets.
+
+    The fluid particles with ``|x - x_gauge| < halfwidth`` are sorted by height and scanned upward
+    from the floor; the first vertical gap larger than ``gap`` ends the connected column (whatever
+    lies above it is spray or a detached droplet).  The level is the top particle's height plus
+    ``l0 / 2`` (particles are centred in their cells).  A dry strip reads 0.
+    """
+    for g in range(gauge_x.shape[0]):
+        m = 0
+        for i in range(position.shape[0]):
+            if kind[i] == FLUID and abs(position[i, 0] - gauge_x[g]) < halfwidth:
+                m += 1
+        ys = np.empty(m)
+        m = 0
+        for i in range(position.shape[0]):
+            if kind[i] == FLUID and abs(position[i, 0] - gauge_x[g]) < halfwidth:
+                ys[m] = position[i, 1]
+                m += 1
+        top = _connected_extent(ys, gap, gap)
+        out[g] = top + 0.5 * l0 if np.isfinite(top) else 0.0
+
+
+@numba.njit(cache=True)
+def surge_front(position, kind, band, gap, l0):
+    """Dam-break surge front: leading edge of the fluid connected to the back wall (x = 0).
+
+    The fluid particles in the floor band ``y < band`` are sorted by ``x`` and scanned from the back
+    wall; the first horizontal gap larger than ``gap`` ends the connected fluid (droplets thrown
+    ahead of the front do not count).  The front is the last particle's ``x`` plus ``l0 / 2``, the
+    quantity Martin & Moyce (1952) measured.
+    """
+    m = 0
+    for i in range(position.shape[0]):
+        if kind[i] == FLUID and position[i, 1] < band:
+            m += 1
+    xs = np.empty(m)
+    m = 0
+    for i in range(position.shape[0]):
+        if kind[i] == FLUID and position[i, 1] < band:
+            xs[m] = position[i, 0]
+            m += 1
+    front = _connected_extent(xs, gap, gap)
+    return front + 0.5 * l0 if np.isfinite(front) else 0.0
+
+
+@numba.njit(cache=True)
+def energies(position, velocity, kind, mass, gravity):
+    """Kinetic and potential energy of the fluid per unit depth (J/m), tank frame, floor y = 0."""
+    kinetic = 0.0
+    potential = 0.0
+    for i in range(position.shape[0]):
+        if kind[i] == FLUID:
+            kinetic += 0.5 * mass * (velocity[i, 0] ** 2 + velocity[i, 1] ** 2)
+            potential += mass * gravity * position[i, 1]
+    return kinetic, potential

@@ -1,0 +1,412 @@
+"""The time loop: ``run(scene) -> xarray.Dataset`` (no file I/O here).
+
+A step of the original MPS method is the sequence of :mod:`solver.mps` (eqs. 4-7) around the
+pressure Poisson equation of :mod:`solver.pressure` (eq. 6).  The loop
+
+- rebuilds the cell-sorted neighbour list when any particle has moved more than half the skin;
+- chooses the time step from the Courant limit ``cfl * l0 / max|u|``, the viscous limit
+  ``0.2 l0^2 / nu`` and the cap ``dt_max``, floored at ``dt_min`` (faster particles are slowed to
+  ``cfl * l0 / dt_min``, see :func:`solver.guards.limit_speed`);
+- samples probes, gauges and diagnostics at every ``time.output_interval`` (see :meth:`run`);
+- stops when the state is no longer finite, a particle leaves the tank, a speed exceeds the bound
+  or the pressure solve fails, and returns what it computed up to then with ``status`` saying why.
+"""
+
+import time as wallclock
+
+import numpy as np
+
+from solver import guards, mps, output, pressure, probes
+from solver.geometry import build_particles, lattice_constants, tank_bounds
+from solver.kinds import DUMMY, FLUID
+from solver.motion import TankMotion
+from solver.neighbours import cell_sort, max_displacement, neighbour_list
+from solver.operators import DIM, number_density
+from solver.scene import load_scene
+
+#: a pressure solve is accepted if it ends within this factor of the requested tolerance
+SOLVE_ACCEPT_FACTOR = 100.0
+
+
+def reference_speed(scene):
+    """``sqrt(2 g H)`` with H the highest fluid surface: the free-fall speed scale of the scene."""
+    height = max(block["y1"] for block in scene["fluid"]["blocks"])
+    return float(np.sqrt(2.0 * max(scene["gravity"], 1e-12) * height))
+
+
+def time_step_limits(scene):
+    """``(dt_max, dt_min)`` of a scene; automatic values derive from the reference speed.
+
+    Automatic ``dt_max = cfl * l0 / sqrt(2 g H)``: the Courant step of a particle at the free-fall
+    speed of the fluid column.  Automatic ``dt_min = dt_max / 10``.
+    """
+    t = scene["time"]
+    l0 = scene["resolution"]["l0"]
+    dt_max = t["dt_max"]
+    if dt_max is None:
+        dt_max = t["cfl"] * l0 / reference_speed(scene)
+    dt_min = t["dt_min"] if t["dt_min"] is not None else dt_max / 10.0
+    return float(dt_max), float(min(dt_min, dt_max))
+
+
+class Simulation:
+    """State and loop of one run.  Build with a resolved scene, then call :meth:`run`."""
+
+    def __init__(self, scene):
+        self.scene = scene
+        self.l0 = l0 = scene["resolution"]["l0"]
+        m = scene["mps"]
+        self.lattice = lattice_constants(
+            l0, m["re_number_density"] * l0, m["re_gradient"] * l0, m["re_laplacian"] * l0
+        )
+        self.density = scene["fluid"]["density"]
+        self.viscosity = scene["fluid"]["viscosity"]
+        self.motion = TankMotion(scene["motion"], scene["gravity"])
+        self.skin = m["neighbour_skin"] * l0
+        self.list_radius = (
+            max(self.lattice.re_number_density, self.lattice.re_gradient, self.lattice.re_laplacian)
+            + self.skin
+        )
+        self.dt_max, self.dt_min = time_step_limits(scene)
+        speed_ref = reference_speed(scene)
+        self.speed_cap = scene["time"]["cfl"] * l0 / self.dt_min
+        self.max_speed = scene["guards"]["max_speed"] or 2.0 * max(self.speed_cap, speed_ref)
+        self.bounds = tank_bounds(scene)
+
+        position, kind = build_particles(scene)
+        n = position.shape[0]
+        self.position = position
+        self.kind = kind
+        self.particle_id = np.arange(n, dtype=np.int64)
+        self.velocity = np.zeros((n, 2))
+        self.pressure = np.zeros(n)
+        self.number_density = np.zeros(n)
+        self.unknown = np.zeros(n, np.bool_)
+        self.not_dummy = kind != DUMMY
+        self.n_fluid = int((kind == FLUID).sum())
+        self.mass = self.density * l0**DIM
+        # scratch, allocated once
+        self.scratch = np.zeros((n, 2))
+        self.scratch2 = np.zeros((n, 2))
+        self.poisson = pressure.make_solver(scene["pressure_solver"]["method"], n)
+        self.diag = np.zeros(n)
+        self.row_len = np.zeros(n, np.int64)
+        self.rhs = np.zeros(n)
+        self.col = np.zeros(0, np.int32)
+        self.val = np.zeros(0)
+        self.rebuilds = 0
+        self._rebuild()
+
+    # -- neighbour lists -------------------------------------------------------------------
+    def _rebuild(self):
+        """Sort the particles by cell and build the neighbour list (radius re_max + skin)."""
+        order = cell_sort(self.position, self.list_radius)[0]
+        for name in ("position", "velocity", "pressure", "kind", "particle_id", "not_dummy"):
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+        self.start, self.index = neighbour_list(self.position, self.kind, self.list_radius)
+        if self.col.shape[0] < self.index.shape[0]:
+            capacity = int(self.index.shape[0] * 1.25) + 16
+            self.col = np.zeros(capacity, np.int32)
+            self.val = np.zeros(capacity)
+        self.reference_position = self.position.copy()
+        self.rebuilds += 1
+
+    def _maybe_rebuild(self):
+        if max_displacement(self.position, self.reference_position) > 0.5 * self.skin:
+            self._rebuild()
+
+    # -- one step ----------------------------------------------------------------------------
+    def solve_pressure(self, dt, timers):
+        """Number density at r*, free surface, the Poisson matrix and eq. (6).
+
+        Returns (iterations, residual).  The assembled matrix stays set up in ``self.poisson`` for
+        the sub-flow solve of the same step.
+        """
+        lat = self.lattice
+        m = self.scene["mps"]
+        ps = self.scene["pressure_solver"]
+        t0 = wallclock.perf_counter()
+        number_density(
+            self.position,
+            self.not_dummy,
+            self.start,
+            self.index,
+            lat.re_number_density,
+            self.number_density,
+        )
+        self.n_surface = pressure.free_surface(
+            self.kind, self.number_density, lat.n0_number_density, m["surface_beta"], self.unknown
+        )
+        coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
+        shift = self.density * m["compressibility"] / dt**2
+        pressure.assemble_poisson(
+            self.position,
+            self.kind,
+            self.unknown,
+            self.start,
+            self.index,
+            lat.re_laplacian,
+            coef,
+            shift,
+            self.diag,
+            self.row_len,
+            self.col,
+            self.val,
+        )
+        if shift == 0.0:
+            pressure.pin_isolated_groups(
+                self.unknown, self.diag, self.start, self.row_len, self.col, self.val
+            )
+        pressure.mps_source(
+            self.number_density,
+            self.unknown,
+            lat.n0_number_density,
+            self.density,
+            dt,
+            m["relaxation"],
+            self.rhs,
+        )
+        self.poisson.setup(self.diag, self.start, self.row_len, self.col, self.val, self.unknown)
+        t1 = wallclock.perf_counter()
+        iterations, residual = self.poisson.solve(
+            self.rhs, self.pressure, ps["tolerance"], ps["max_iterations"]
+        )
+        if m["clip_negative_pressure"]:
+            np.maximum(self.pressure, 0.0, out=self.pressure)
+        t2 = wallclock.perf_counter()
+        timers["pressure_assembly"] += t1 - t0
+        timers["pressure_solve"] += t2 - t1
+        return iterations, residual
+
+    def step(self, t, dt, timers):
+        """Advance the MPS state by ``dt`` (eqs. 4-7); returns (iterations, residual, vmax)."""
+        lat = self.lattice
+        m = self.scene["mps"]
+        c = self.scene["collision"]
+        t0 = wallclock.perf_counter()
+        gx, gy = self.motion.body_force(t)
+        mps.explicit_step(
+            self.position,
+            self.velocity,
+            self.kind,
+            self.start,
+            self.index,
+            lat.re_laplacian,
+            2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian),
+            self.viscosity,
+            gx,
+            gy,
+            dt,
+            self.scratch,
+        )
+        if c["enabled"]:
+            self.n_collided = mps.collide(
+                self.position,
+                self.velocity,
+                self.kind,
+                self.start,
+                self.index,
+                c["distance"] * self.l0,
+                c["restitution"],
+                dt,
+                self.scratch,
+            )
+        t1 = wallclock.perf_counter()
+        self._maybe_rebuild()
+        t2 = wallclock.perf_counter()
+        iterations, residual = self.solve_pressure(dt, timers)
+        t3 = wallclock.perf_counter()
+        vmax = mps.correct(
+            self.position,
+            self.velocity,
+            self.kind,
+            self.pressure,
+            self.start,
+            self.index,
+            lat.re_gradient,
+            lat.n0_gradient,
+            m["gradient_normalisation"] == "local",
+            m["gradient_minimum_pressure"],
+            self.density,
+            dt,
+            self.scratch,
+        )
+        t4 = wallclock.perf_counter()
+        timers["explicit"] += (t1 - t0) + (t4 - t3)
+        timers["neighbours"] += t2 - t1
+        return iterations, residual, vmax
+
+    def next_dt(self, vmax):
+        """Time step for a fluid whose fastest particle moves at ``vmax``."""
+        dt = self.dt_max
+        if vmax > 0.0:
+            dt = min(dt, self.scene["time"]["cfl"] * self.l0 / vmax)
+        if self.viscosity > 0.0:
+            dt = min(dt, 0.2 * self.l0**2 / self.viscosity)
+        return max(dt, self.dt_min)
+
+    # -- measurements ------------------------------------------------------------------------
+    def probe_values(self, out):
+        """Wall pressure at every probe from the current state (see probes.probe_pressure)."""
+        probes.probe_pressure(
+            self.position,
+            self.kind,
+            self.pressure,
+            self.probe_x,
+            self.probe_y,
+            self.scene["diagnostics"]["probe_radius"] * self.l0,
+            out,
+        )
+
+    def measure(self, recorder, k, dt, iterations):
+        """Gauges and diagnostics of output sample ``k`` from the current state."""
+        sc = self.scene
+        diag = sc["diagnostics"]
+        if recorder.gauge_x.shape[0]:
+            probes.water_level(
+                self.position,
+                self.kind,
+                recorder.gauge_x,
+                diag["gauge_halfwidth"] * self.l0,
+                diag["gap"] * self.l0,
+                self.l0,
+                recorder.water_level[k],
+            )
+        if recorder.surge_front is not None:
+            recorder.surge_front[k] = probes.surge_front(
+                self.position, self.kind, diag["gap"] * self.l0, diag["gap"] * self.l0, self.l0
+            )
+        kinetic, potential = probes.energies(
+            self.position, self.velocity, self.kind, self.mass, sc["gravity"]
+        )
+        fluid = self.kind == FLUID
+        speed = np.hypot(self.velocity[fluid, 0], self.velocity[fluid, 1])
+        recorder.record_diagnostics(
+            k,
+            dt=dt,
+            pressure_iterations=iterations,
+            kinetic_energy=kinetic,
+            potential_energy=potential,
+            max_speed=float(speed.max()) if speed.size else 0.0,
+            free_surface_particles=self.n_surface,
+        )
+
+    def snapshot(self, recorder, k, t):
+        fluid = self.kind == FLUID
+        order = np.argsort(self.particle_id[fluid], kind="stable")
+        recorder.snapshot_taken_at[k] = t
+        recorder.record_snapshot(
+            k,
+            x=self.position[fluid, 0][order],
+            y=self.position[fluid, 1][order],
+            u=self.velocity[fluid, 0][order],
+            v=self.velocity[fluid, 1][order],
+            pressure=self.pressure[fluid][order],
+        )
+
+    # -- the loop ----------------------------------------------------------------------------
+    def run(self, progress=None):
+        """Run to ``time.end``; returns the :class:`solver.output.Recorder` with everything.
+
+        Steps are never shortened to land on an output time: the MPS source term scales with
+        ``1 / dt^2``, so a short step gives a spurious pressure kick.  Instead the probe pressures
+        are evaluated after every step and interpolated linearly onto the output times; gauges and
+        diagnostics are taken at the first step end at or after each output time, and a snapshot
+        at the first step end at or after its time (the actual time is stored).
+        """
+        sc = self.scene
+        t_end = sc["time"]["end"]
+        interval = sc["time"]["output_interval"]
+        recorder = output.Recorder(sc, self.n_fluid)
+        self.probe_x, self.probe_y = recorder.probe_x, recorder.probe_y
+        timers = dict.fromkeys(output.TIMERS, 0.0)
+        snapshot_times = recorder.snapshot_times
+        eps = 1e-9 * interval
+        # the first pressure field: eq. (6) at rest, so that sample 0 is a solved state
+        t = 0.0
+        dt = self.next_dt(0.0)
+        self.n_surface = 0
+        self.n_collided = 0
+        self.solve_pressure(dt, timers)
+        previous = np.zeros(len(recorder.probe_names))
+        current = np.zeros_like(previous)
+        self.probe_values(previous)
+        recorder.pressure[0] = previous
+        self.measure(recorder, 0, dt, 0)
+        next_sample = 1
+        next_snapshot = 0
+        while next_snapshot < len(snapshot_times) and snapshot_times[next_snapshot] <= eps:
+            self.snapshot(recorder, next_snapshot, 0.0)
+            next_snapshot += 1
+        steps = 0
+        iterations_since = 0
+        steps_since = 0
+        limited_since = 0
+        status = "completed"
+        vmax = 0.0
+        started = wallclock.perf_counter()
+        last_report = started
+        tolerance = sc["pressure_solver"]["tolerance"]
+        while next_sample < recorder.n_samples:
+            dt = self.next_dt(vmax)
+            iterations, residual, vmax = self.step(t, dt, timers)
+            t_previous, t = t, t + dt
+            steps += 1
+            steps_since += 1
+            iterations_since += iterations
+            code, _ = guards.check_state(
+                self.position, self.velocity, self.pressure, self.kind, *self.bounds, self.max_speed
+            )
+            if code != guards.OK:
+                status = f"unstable: {guards.REASONS[code]} at t={t:.6g}"
+                break
+            if residual > SOLVE_ACCEPT_FACTOR * tolerance:
+                status = (
+                    f"unstable: pressure solve did not converge (residual {residual:.2e} after "
+                    f"{iterations} iterations) at t={t:.6g}"
+                )
+                break
+            if vmax > self.speed_cap:
+                limited_since += guards.limit_speed(self.velocity, self.kind, self.speed_cap)
+                vmax = self.speed_cap
+            t0 = wallclock.perf_counter()
+            self.probe_values(current)
+            while next_sample < recorder.n_samples and t >= next_sample * interval - eps:
+                weight = (next_sample * interval - t_previous) / dt
+                recorder.pressure[next_sample] = previous + weight * (current - previous)
+                self.measure(recorder, next_sample, dt, iterations_since / steps_since)
+                recorder.speed_limited[next_sample] = limited_since
+                recorder.steps[next_sample] = steps
+                next_sample += 1
+                iterations_since = steps_since = limited_since = 0
+            while next_snapshot < len(snapshot_times) and t >= snapshot_times[next_snapshot] - eps:
+                self.snapshot(recorder, next_snapshot, t)
+                next_snapshot += 1
+            previous, current = current, previous
+            timers["output"] += wallclock.perf_counter() - t0
+            if progress is not None and wallclock.perf_counter() - last_report > 1.0:
+                last_report = wallclock.perf_counter()
+                progress(t, t_end, steps, last_report - started)
+        recorder.finish(
+            samples=next_sample,
+            snapshots=next_snapshot,
+            status=status,
+            steps=steps,
+            wall_time=wallclock.perf_counter() - started,
+            timers=timers,
+            rebuilds=self.rebuilds,
+            particles=int(self.not_dummy.sum()),
+        )
+        return recorder
+
+
+def run(scene, progress=None):
+    """Run a scene (a resolved scene dict, a dict, a YAML path or a built-in name).
+
+    Returns an ``xarray.Dataset`` with the probe, gauge and diagnostic time series and, if the scene
+    asks for snapshots, the particle snapshots; ``attrs["status"]`` is ``completed`` or
+    ``unstable: <reason> at t=<s>``.  No files are read or written beyond loading the scene.
+    """
+    scene = load_scene(scene)
+    recorder = Simulation(scene).run(progress=progress)
+    return recorder.to_dataset()

@@ -1,0 +1,121 @@
+"""Pressure Poisson assembly and the Jacobi-PCG solver (eqs. 3 and 6)."""
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from solver import pressure
+from solver.kinds import DUMMY, FLUID, WALL
+from solver.neighbours import neighbour_list
+
+
+def _column(nx=12, ny=16, l0=0.01):
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    position = np.column_stack([(i.ravel() + 0.5) * l0, (j.ravel() + 0.5) * l0])
+    kind = np.full(len(position), FLUID, np.int8)
+    return position, kind
+
+
+def _assemble(position, kind, unknown, re, shift=0.0):
+    start, index = neighbour_list(position, kind, re)
+    n = len(position)
+    diag = np.zeros(n)
+    row_len = np.zeros(n, np.int64)
+    col = np.zeros(len(index), np.int32)
+    val = np.zeros(len(index))
+    pressure.assemble_poisson(
+        position, kind, unknown, start, index, re, 1.0, shift, diag, row_len, col, val
+    )
+    return start, row_len, col, val, diag
+
+
+def _to_scipy(start, row_len, col, val, diag):
+    rows, cols, vals = [], [], []
+    for i in range(len(diag)):
+        rows.append(i)
+        cols.append(i)
+        vals.append(diag[i])
+        for k in range(start[i], start[i] + row_len[i]):
+            rows.append(i)
+            cols.append(col[k])
+            vals.append(val[k])
+    return sp.csr_matrix((vals, (rows, cols)), shape=(len(diag), len(diag)))
+
+
+def test_matrix_is_symmetric_and_pcg_matches_direct_solve():
+    position, kind = _column()
+    unknown = position[:, 1] < 0.14  # the top rows are Dirichlet
+    start, row_len, col, val, diag = _assemble(position, kind, unknown, 0.04)
+    a = _to_scipy(start, row_len, col, val, diag)
+    assert abs(a - a.T).max() < 1e-12
+    rng = np.random.default_rng(0)
+    rhs = np.where(unknown, rng.normal(size=len(diag)), 0.0)
+    x = np.zeros(len(diag))
+    work = np.zeros((3, len(diag)))
+    iterations, residual = pressure.pcg_jacobi(
+        diag, start, row_len, col, val, rhs, unknown, x, 1e-12, 1000, work
+    )
+    assert residual <= 1e-12 and iterations > 0
+    assert np.allclose(x, spla.spsolve(a.tocsc(), rhs), rtol=1e-8, atol=1e-10)
+
+
+def test_warm_start_from_the_solution_takes_no_iteration():
+    position, kind = _column()
+    unknown = position[:, 1] < 0.14
+    start, row_len, col, val, diag = _assemble(position, kind, unknown, 0.04)
+    rhs = np.where(unknown, 1.0, 0.0)
+    x = np.zeros(len(diag))
+    work = np.zeros((3, len(diag)))
+    pressure.pcg_jacobi(diag, start, row_len, col, val, rhs, unknown, x, 1e-12, 1000, work)
+    iterations, _ = pressure.pcg_jacobi(
+        diag, start, row_len, col, val, rhs, unknown, x, 1e-10, 1000, work
+    )
+    assert iterations == 0
+
+
+def test_dummy_particles_take_no_part():
+    position, kind = _column()
+    kind[position[:, 0] < 0.02] = DUMMY
+    unknown = (kind != DUMMY) & (position[:, 1] < 0.14)
+    start, row_len, col, val, diag = _assemble(position, kind, unknown, 0.04)
+    for i in np.flatnonzero(unknown):
+        assert not np.any(kind[col[start[i] : start[i] + row_len[i]]] == DUMMY)
+    assert np.all(diag[kind == DUMMY] == 1.0)
+
+
+def test_free_surface_detection_threshold():
+    kind = np.array([FLUID, FLUID, WALL, DUMMY], np.int8)
+    density = np.array([1.0, 0.96, 0.98, 1.0])
+    unknown = np.zeros(4, bool)
+    count = pressure.free_surface(kind, density, 1.0, 0.97, unknown)
+    assert unknown.tolist() == [True, False, True, False]
+    assert count == 1
+
+
+def test_isolated_group_without_dirichlet_is_pinned():
+    position, kind = _column(6, 6)
+    # a closed pocket: every particle unknown, no Dirichlet neighbour, no compressibility
+    unknown = np.ones(len(position), bool)
+    start, row_len, col, val, diag = _assemble(position, kind, unknown, 0.04)
+    pinned = pressure.pin_isolated_groups(unknown, diag, start, row_len, col, val)
+    assert pinned == 1 and unknown.sum() == len(position) - 1
+    # rebuilt with the pinned particle as Dirichlet, the system is regular and solvable
+    start, row_len, col, val, diag = _assemble(position, kind, unknown, 0.04)
+    a = _to_scipy(start, row_len, col, val, diag).toarray()
+    assert np.linalg.matrix_rank(a) == len(position)
+
+
+def test_group_touching_a_dirichlet_particle_is_left_alone():
+    position, kind = _column(6, 6)
+    unknown = np.ones(len(position), bool)
+    unknown[-1] = False
+    start, row_len, col, val, diag = _assemble(position, kind, unknown, 0.04)
+    assert pressure.pin_isolated_groups(unknown, diag, start, row_len, col, val) == 0
+
+
+def test_source_term_eq6():
+    density = np.array([1.0, 1.01, 0.99])
+    unknown = np.array([True, True, False])
+    out = np.zeros(3)
+    pressure.mps_source(density, unknown, 1.0, 1000.0, 1e-3, 0.2, out)
+    assert np.allclose(out, [0.0, 0.2 * 1000.0 / 1e-6 * 0.01, 0.0])
