@@ -20,6 +20,11 @@ VARIABLES = {
     "water_level": ("m", "free-surface height above the floor at the gauge"),
     "surge_front": ("m", "dam-break surge front position from the back wall"),
     "dt": ("s", "time step of the last step before the sample"),
+    "subflow_iterations": (
+        "1",
+        "mean sub-flow pressure-solver iterations per step since the last sample",
+    ),
+    "subflow_velocity_deviation": ("m s-1", "rms of |u_ALE - u| over the fluid particles"),
     "pressure_iterations": ("1", "mean pressure-solver iterations per step since the last sample"),
     "kinetic_energy": ("J m-1", "fluid kinetic energy per unit depth in the tank frame"),
     "potential_energy": ("J m-1", "fluid potential energy per unit depth above the floor"),
@@ -31,6 +36,7 @@ VARIABLES = {
         "fluid particles slowed to the speed cap since the last sample",
     ),
     "steps": ("1", "time steps taken up to the sample"),
+    "tank_displacement": ("m", "horizontal tank displacement x_tank(t)"),
 }
 
 SNAPSHOT_VARIABLES = {
@@ -88,6 +94,9 @@ class Recorder:
                 "free_surface_particles",
             )
         }
+        if subflow:
+            for name in ("subflow_iterations", "subflow_velocity_deviation"):
+                self.diagnostics[name] = np.full(ns, np.nan)
         self.speed_limited = np.zeros(ns, np.int64)
         self.steps = np.zeros(ns, np.int64)
         self.n_fluid = n_fluid
@@ -100,6 +109,13 @@ class Recorder:
             if subflow or name != "particle_pressure_mps"
         }
         self.attrs = {}
+        self.motion = None
+
+    def record_probes(self, k, values):
+        """Probe pressures of sample ``k``: row 0 the method's, row 1 (sub-flow) the MPS one."""
+        self.pressure[k] = values[0]
+        if self.pressure_mps is not None:
+            self.pressure_mps[k] = values[1]
 
     def record_diagnostics(self, k, **values):
         for name, value in values.items():
@@ -156,6 +172,8 @@ class Recorder:
             data["pressure_mps"] = (("time", "probe"), self.pressure_mps[:k])
         if self.surge_front is not None:
             data["surge_front"] = ("time", self.surge_front[:k])
+        if self.motion is not None and self.motion.kind != "none":
+            data["tank_displacement"] = ("time", self.motion.displacement(time))
         for name, values in self.diagnostics.items():
             data[name] = ("time", values[:k])
         if len(self.snapshot_times):

@@ -100,8 +100,26 @@ def _point(description: str, *axes: str) -> dict:
 # parameters of the other kinds are rejected for it and its defaults are filled per kind.
 MOTION_KINDS: dict[str, dict[str, dict]] = {
     "none": {},
+    "sway": {
+        "amplitude": _number("Sway amplitude (m).", exclusiveMinimum=0),
+        "period": _number("Forcing period (s).", exclusiveMinimum=0),
+        "ramp_periods": _number(
+            "Periods over which the amplitude ramps up smoothly (quintic smoothstep); "
+            "project default.",
+            minimum=0,
+            default=3.0,
+        ),
+    },
+    "table": {
+        "file": {
+            "type": "string",
+            "minLength": 1,
+            "description": "CSV with header t,x (s, m); a relative path is taken from the "
+            "scene file's folder.",
+        },
+    },
 }
-MOTION_REQUIRED: dict[str, list[str]] = {}
+MOTION_REQUIRED: dict[str, list[str]] = {"sway": ["amplitude", "period"], "table": ["file"]}
 
 
 def _motion_schema() -> dict:
@@ -274,6 +292,61 @@ SCENE_SCHEMA: dict[str, Any] = _object(
             },
             default={},
         ),
+        "subflow": _object(
+            "The sub-flow field of the present method (method: subflow; eqs. 8-11).",
+            {
+                "node_velocity": _enum(
+                    "Particle (node) velocity in the convection term of eq. (8): new = u^{n+1}, "
+                    "the velocity with which the nodes travel over the step (eq. 7); old = u^n. "
+                    "Project choice, see solver.subflow.",
+                    ["new", "old"],
+                    "new",
+                ),
+                "normalisation": _enum(
+                    "Denominator of the divergence eq. (9) and the gradient of eq. (11): n0, as "
+                    "in the Laplacian of eq. (10), or local, the sum of weights printed in "
+                    "eqs. (1) and (9). Chosen by measurement, see solver.subflow.",
+                    ["n0", "local"],
+                    "n0",
+                ),
+                "gradient_minimum_pressure": _boolean(
+                    "Use the neighbourhood minimum pressure as the reference of eq. (1) in "
+                    "eq. (11), as the MPS step does; false uses P_i as printed. Chosen by "
+                    "measurement, see solver.subflow.",
+                    True,
+                ),
+                "convection": _boolean(
+                    "Keep the ALE convection term -((u_ALE - u) . grad) u_ALE of eq. (8).", True
+                ),
+                "surface_velocity": _enum(
+                    "u_ALE on free-surface particles: particle = set to the particle velocity "
+                    "after each step (kinematic condition, nodes on the surface are material); "
+                    "free = left to eq. (8). Project choice, see solver.subflow.",
+                    ["particle", "free"],
+                    "particle",
+                ),
+                "surface_asymmetry": _number(
+                    "A fluid particle whose neighbourhood asymmetry |sum w e_ij| / sum w exceeds "
+                    "this counts as on the surface for surface_velocity (0 = full neighbourhood, "
+                    "about 0.4 at a flat surface). Project choice, see solver.subflow.",
+                    minimum=0,
+                    maximum=1,
+                    default=0.2,
+                ),
+                "resync_interval": _integer(
+                    "Set u_ALE = u every this many steps; 0 = never (the paper mentions no "
+                    "re-synchronisation). Project default.",
+                    minimum=0,
+                    default=0,
+                ),
+                "clip_negative_pressure": _boolean(
+                    "Set negative P_ALE to zero (the sub-flow moves no particle, so it needs no "
+                    "such stabilisation). Project default.",
+                    False,
+                ),
+            },
+            default={},
+        ),
         "collision": _object(
             "Particle collision model.",
             {
@@ -297,8 +370,10 @@ SCENE_SCHEMA: dict[str, Any] = _object(
             "Pressure Poisson solver.",
             {
                 "method": _enum(
-                    "Linear solver (see solver.pressure.SOLVERS); chosen by measurement.",
-                    ["jacobi_cg"],
+                    "Linear solver (see solver.pressure.SOLVERS); chosen by measurement. "
+                    "jacobi_cg: Jacobi-preconditioned CG; deflated_cg: Jacobi-PCG deflated by "
+                    "an aggregation coarse space (Saad et al. 2000), fewer iterations.",
+                    ["jacobi_cg", "deflated_cg"],
                     "jacobi_cg",
                 ),
                 "tolerance": _number(
@@ -365,6 +440,15 @@ def _check_semantics(scene: dict) -> None:
     length, height = scene["tank"]["length"], scene["tank"]["height"]
     l0 = scene["resolution"]["l0"]
     time = scene["time"]
+
+    if scene["motion"]["kind"] == "table":
+        from solver.motion import read_table
+
+        try:
+            read_table(scene["motion"]["file"])
+        except (OSError, ValueError) as exc:
+            reason = str(exc).split(": ", 1)[-1].splitlines()[0]
+            raise _fail("motion.file", scene["motion"]["file"], reason) from None
 
     if l0 > length / MIN_PARTICLES_ACROSS or l0 > height / MIN_PARTICLES_ACROSS:
         limit = min(length, height) / MIN_PARTICLES_ACROSS
@@ -553,7 +637,7 @@ def _read_source(source: Any) -> dict:
     if not path.is_file():
         text = os.fspath(source)
         builtin = SCENES_DIR / f"{text}.yaml"
-        if isinstance(source, str) and re.fullmatch(r"[\w-]+", text) and builtin.is_file():
+        if isinstance(source, str) and re.fullmatch(r"[\w.-]+", text) and builtin.is_file():
             path = builtin
         else:
             names = ", ".join(builtin_scenes()) or "none"
@@ -571,6 +655,10 @@ def _read_source(source: Any) -> dict:
         raise ConfigError(
             f"{WHAT}: {path}: top level = {type(data).__name__} is not allowed: must be a mapping"
         )
+    motion = data.get("motion")
+    if isinstance(motion, dict) and isinstance(motion.get("file"), str):
+        # a motion table is found next to the scene file that names it
+        motion["file"] = os.fspath((path.parent / motion["file"]).resolve())
     return data
 
 

@@ -16,7 +16,7 @@ import time as wallclock
 
 import numpy as np
 
-from solver import guards, mps, output, pressure, probes
+from solver import guards, mps, output, pressure, probes, subflow
 from solver.geometry import build_particles, lattice_constants, tank_bounds
 from solver.kinds import DUMMY, FLUID
 from solver.motion import TankMotion
@@ -94,6 +94,24 @@ class Simulation:
         self.rhs = np.zeros(n)
         self.col = np.zeros(0, np.int32)
         self.val = np.zeros(0)
+        self.subflow = scene["method"] == "subflow"
+        self.permuted = ["position", "velocity", "pressure", "kind", "particle_id", "not_dummy"]
+        if self.subflow:
+            # nothing of this is allocated for the original method
+            self.velocity_ale = np.zeros((n, 2))  # u_ALE = u = 0 at t = 0
+            self.pressure_ale = np.zeros(n)
+            self.position_start = np.zeros((n, 2))  # r^n of the current step
+            self.velocity_start = np.zeros((n, 2))  # u^n of the current step
+            self.velocity_star_ale = np.zeros((n, 2))
+            self.rhs_ale = np.zeros(n)
+            self.diag_ale = np.zeros(n)
+            self.row_len_ale = np.zeros(n, np.int64)
+            self.col_ale = np.zeros(0, np.int32)
+            self.val_ale = np.zeros(0)
+            self.poisson_ale = pressure.make_solver(scene["pressure_solver"]["method"], n)
+            self.permuted += ["velocity_ale", "pressure_ale", "position_start", "velocity_start"]
+            self.subflow_iterations = 0
+            self.subflow_residual = 0.0
         self.rebuilds = 0
         self._rebuild()
 
@@ -101,13 +119,16 @@ class Simulation:
     def _rebuild(self):
         """Sort the particles by cell and build the neighbour list (radius re_max + skin)."""
         order = cell_sort(self.position, self.list_radius)[0]
-        for name in ("position", "velocity", "pressure", "kind", "particle_id", "not_dummy"):
+        for name in self.permuted:
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
         self.start, self.index = neighbour_list(self.position, self.kind, self.list_radius)
         if self.col.shape[0] < self.index.shape[0]:
             capacity = int(self.index.shape[0] * 1.25) + 16
             self.col = np.zeros(capacity, np.int32)
             self.val = np.zeros(capacity)
+            if self.subflow:
+                self.col_ale = np.zeros(capacity, np.int32)
+                self.val_ale = np.zeros(capacity)
         self.reference_position = self.position.copy()
         self.rebuilds += 1
 
@@ -179,12 +200,19 @@ class Simulation:
         return iterations, residual
 
     def step(self, t, dt, timers):
-        """Advance the MPS state by ``dt`` (eqs. 4-7); returns (iterations, residual, vmax)."""
+        """Advance by ``dt``: the MPS step (eqs. 4-7), then the sub-flow (eqs. 8-11) if asked.
+
+        Returns (iterations, residual, vmax) of the MPS step; the sub-flow's are kept in
+        ``subflow_iterations`` and ``subflow_residual``.
+        """
         lat = self.lattice
         m = self.scene["mps"]
         c = self.scene["collision"]
         t0 = wallclock.perf_counter()
         gx, gy = self.motion.body_force(t)
+        if self.subflow:
+            self.position_start[:] = self.position
+            self.velocity_start[:] = self.velocity
         mps.explicit_step(
             self.position,
             self.velocity,
@@ -234,7 +262,101 @@ class Simulation:
         t4 = wallclock.perf_counter()
         timers["explicit"] += (t1 - t0) + (t4 - t3)
         timers["neighbours"] += t2 - t1
+        if self.subflow:
+            self.subflow_step(dt, gx, gy)
+            timers["subflow"] += wallclock.perf_counter() - t4
         return iterations, residual, vmax
+
+    def subflow_step(self, dt, gx, gy):
+        """One step of the sub-flow field on the arrangement r^n (eqs. 8-11, solver.subflow)."""
+        lat = self.lattice
+        sf = self.scene["subflow"]
+        ps = self.scene["pressure_solver"]
+        self.steps_done = getattr(self, "steps_done", 0) + 1
+        if sf["resync_interval"] and self.steps_done % sf["resync_interval"] == 0:
+            self.velocity_ale[:] = self.velocity_start
+        node_velocity = self.velocity if sf["node_velocity"] == "new" else self.velocity_start
+        coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
+        subflow.predict(
+            self.position_start,
+            self.velocity_ale,
+            node_velocity,
+            self.kind,
+            self.start,
+            self.index,
+            lat.re_gradient,
+            lat.re_laplacian,
+            coef,
+            self.viscosity,
+            gx,
+            gy,
+            dt,
+            sf["convection"],
+            self.velocity_star_ale,
+        )
+        subflow.source(
+            self.position_start,
+            self.velocity_star_ale,
+            self.kind,
+            self.unknown,
+            self.start,
+            self.index,
+            lat.re_gradient,
+            lat.n0_gradient,
+            sf["normalisation"] == "local",
+            self.density,
+            dt,
+            self.rhs_ale,
+        )
+        pressure.assemble_poisson(
+            self.position_start,
+            self.kind,
+            self.unknown,
+            self.start,
+            self.index,
+            lat.re_laplacian,
+            coef,
+            self.density * self.scene["mps"]["compressibility"] / dt**2,
+            self.diag_ale,
+            self.row_len_ale,
+            self.col_ale,
+            self.val_ale,
+        )
+        self.poisson_ale.setup(
+            self.diag_ale, self.start, self.row_len_ale, self.col_ale, self.val_ale, self.unknown
+        )
+        self.subflow_iterations, self.subflow_residual = self.poisson_ale.solve(
+            self.rhs_ale, self.pressure_ale, ps["tolerance"], ps["max_iterations"]
+        )
+        if sf["clip_negative_pressure"]:
+            np.maximum(self.pressure_ale, 0.0, out=self.pressure_ale)
+        subflow.project(
+            self.position_start,
+            self.velocity_star_ale,
+            self.kind,
+            self.pressure_ale,
+            self.start,
+            self.index,
+            lat.re_gradient,
+            lat.n0_gradient,
+            sf["normalisation"] == "local",
+            sf["gradient_minimum_pressure"],
+            self.density,
+            dt,
+            self.velocity_ale,
+        )
+        if sf["surface_velocity"] == "particle":
+            self.surface_tied = subflow.surface_follows_particles(
+                self.position_start,
+                self.velocity_ale,
+                self.velocity,
+                self.kind,
+                self.unknown,
+                self.start,
+                self.index,
+                lat.re_gradient,
+                sf["surface_asymmetry"],
+            )
 
     def next_dt(self, vmax):
         """Time step for a fluid whose fastest particle moves at ``vmax``."""
@@ -247,16 +369,22 @@ class Simulation:
 
     # -- measurements ------------------------------------------------------------------------
     def probe_values(self, out):
-        """Wall pressure at every probe from the current state (see probes.probe_pressure)."""
-        probes.probe_pressure(
-            self.position,
-            self.kind,
-            self.pressure,
-            self.probe_x,
-            self.probe_y,
-            self.scene["diagnostics"]["probe_radius"] * self.l0,
-            out,
-        )
+        """Wall pressure at every probe from the current state (see probes.probe_pressure).
+
+        ``out[0]`` gets the method's pressure (P_ALE for the sub-flow method, else the MPS
+        pressure); for the sub-flow method ``out[1]`` gets the MPS pressure of the same run.
+        """
+        fields = [self.pressure_ale, self.pressure] if self.subflow else [self.pressure]
+        for row, field in zip(out, fields, strict=True):
+            probes.probe_pressure(
+                self.position,
+                self.kind,
+                field,
+                self.probe_x,
+                self.probe_y,
+                self.scene["diagnostics"]["probe_radius"] * self.l0,
+                row,
+            )
 
     def measure(self, recorder, k, dt, iterations):
         """Gauges and diagnostics of output sample ``k`` from the current state."""
@@ -281,6 +409,13 @@ class Simulation:
         )
         fluid = self.kind == FLUID
         speed = np.hypot(self.velocity[fluid, 0], self.velocity[fluid, 1])
+        if self.subflow:
+            recorder.record_diagnostics(
+                k,
+                subflow_velocity_deviation=subflow.velocity_deviation(
+                    self.velocity_ale, self.velocity, self.kind
+                ),
+            )
         recorder.record_diagnostics(
             k,
             dt=dt,
@@ -301,8 +436,10 @@ class Simulation:
             y=self.position[fluid, 1][order],
             u=self.velocity[fluid, 0][order],
             v=self.velocity[fluid, 1][order],
-            pressure=self.pressure[fluid][order],
+            pressure=(self.pressure_ale if self.subflow else self.pressure)[fluid][order],
         )
+        if self.subflow:
+            recorder.record_snapshot(k, pressure_mps=self.pressure[fluid][order])
 
     # -- the loop ----------------------------------------------------------------------------
     def run(self, progress=None):
@@ -317,7 +454,8 @@ class Simulation:
         sc = self.scene
         t_end = sc["time"]["end"]
         interval = sc["time"]["output_interval"]
-        recorder = output.Recorder(sc, self.n_fluid)
+        recorder = output.Recorder(sc, self.n_fluid, subflow=self.subflow)
+        recorder.motion = self.motion
         self.probe_x, self.probe_y = recorder.probe_x, recorder.probe_y
         timers = dict.fromkeys(output.TIMERS, 0.0)
         snapshot_times = recorder.snapshot_times
@@ -328,10 +466,10 @@ class Simulation:
         self.n_surface = 0
         self.n_collided = 0
         self.solve_pressure(dt, timers)
-        previous = np.zeros(len(recorder.probe_names))
+        previous = np.zeros((2 if self.subflow else 1, len(recorder.probe_names)))
         current = np.zeros_like(previous)
         self.probe_values(previous)
-        recorder.pressure[0] = previous
+        recorder.record_probes(0, previous)
         self.measure(recorder, 0, dt, 0)
         next_sample = 1
         next_snapshot = 0
@@ -340,6 +478,7 @@ class Simulation:
             next_snapshot += 1
         steps = 0
         iterations_since = 0
+        subflow_iterations_since = 0
         steps_since = 0
         limited_since = 0
         status = "completed"
@@ -354,13 +493,21 @@ class Simulation:
             steps += 1
             steps_since += 1
             iterations_since += iterations
+            if self.subflow:
+                subflow_iterations_since += self.subflow_iterations
+                # a NaN residual must survive the comparison
+                if not self.subflow_residual <= residual:
+                    residual = self.subflow_residual
             code, _ = guards.check_state(
                 self.position, self.velocity, self.pressure, self.kind, *self.bounds, self.max_speed
             )
             if code != guards.OK:
                 status = f"unstable: {guards.REASONS[code]} at t={t:.6g}"
                 break
-            if residual > SOLVE_ACCEPT_FACTOR * tolerance:
+            if self.subflow and not np.isfinite(self.pressure_ale).all():
+                status = f"unstable: non-finite sub-flow pressure at t={t:.6g}"
+                break
+            if not residual <= SOLVE_ACCEPT_FACTOR * tolerance:  # NaN fails too
                 status = (
                     f"unstable: pressure solve did not converge (residual {residual:.2e} after "
                     f"{iterations} iterations) at t={t:.6g}"
@@ -373,12 +520,16 @@ class Simulation:
             self.probe_values(current)
             while next_sample < recorder.n_samples and t >= next_sample * interval - eps:
                 weight = (next_sample * interval - t_previous) / dt
-                recorder.pressure[next_sample] = previous + weight * (current - previous)
+                recorder.record_probes(next_sample, previous + weight * (current - previous))
                 self.measure(recorder, next_sample, dt, iterations_since / steps_since)
+                if self.subflow:
+                    recorder.record_diagnostics(
+                        next_sample, subflow_iterations=subflow_iterations_since / steps_since
+                    )
                 recorder.speed_limited[next_sample] = limited_since
                 recorder.steps[next_sample] = steps
                 next_sample += 1
-                iterations_since = steps_since = limited_since = 0
+                iterations_since = steps_since = limited_since = subflow_iterations_since = 0
             while next_snapshot < len(snapshot_times) and t >= snapshot_times[next_snapshot] - eps:
                 self.snapshot(recorder, next_snapshot, t)
                 next_snapshot += 1

@@ -2,28 +2,11 @@
 
 import numpy as np
 import pytest
+from conftest import L0, RE_LAP, RE_SMALL
 
 from solver import operators
 from solver.geometry import kernel_weight, lattice_constants
 from solver.neighbours import cell_sort, neighbour_list
-
-L0 = 0.01
-RE_SMALL = 2.1 * L0
-RE_LAP = 4.0 * L0
-
-
-@pytest.fixture(scope="module")
-def lattice():
-    """A 30 x 30 square lattice; 'interior' particles have full neighbourhoods."""
-    n = 30
-    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    position = np.column_stack([(i.ravel() + 0.5) * L0, (j.ravel() + 0.5) * L0])
-    kind = np.zeros(len(position), np.int8)
-    start, index = neighbour_list(position, kind, RE_LAP + 0.5 * L0)
-    margin = RE_LAP + 0.1 * L0
-    interior = np.all((position > margin) & (position < n * L0 - margin), axis=1)
-    constants = lattice_constants(L0, RE_SMALL, RE_SMALL, RE_LAP)
-    return position, kind, start, index, interior, constants
 
 
 def test_kernel_eq2():

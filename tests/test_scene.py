@@ -106,11 +106,16 @@ def test_defaults_filled():
         "relaxation": 0.2,
         "compressibility": 0.45e-9,
         "gradient_normalisation": "n0",
+        "gradient_minimum_pressure": True,
         "clip_negative_pressure": True,
         "neighbour_skin": 0.5,
     }
     assert scene["collision"] == {"enabled": True, "distance": 0.5, "restitution": 0.2}
-    assert scene["pressure_solver"] == {"tolerance": 1.0e-8, "max_iterations": 5000}
+    assert scene["pressure_solver"] == {
+        "method": "jacobi_cg",
+        "tolerance": 1.0e-8,
+        "max_iterations": 5000,
+    }
     assert scene["diagnostics"] == {"probe_radius": 2.1, "gauge_halfwidth": 1.0, "gap": 2.0}
     assert scene["guards"] == {"max_speed": None}
 
@@ -307,9 +312,10 @@ def test_gauge_requires_x():
 
 def test_motion_kind():
     assert load_scene(with_value("motion.kind", "none"))["motion"] == {"kind": "none"}
-    assert "motion.kind = 'sway' is not allowed: must be one of: none" in error_of(
-        with_value("motion.kind", "sway")
+    assert "motion.kind = 'spin' is not allowed: must be one of: none, sway, table" in error_of(
+        with_value("motion.kind", "spin")
     )
+    assert "missing required key 'amplitude'" in error_of(with_value("motion.kind", "sway"))
 
 
 def test_non_mapping_scene_rejected():

@@ -1,0 +1,28 @@
+"""Shared fixtures."""
+
+import numpy as np
+import pytest
+
+from solver.geometry import lattice_constants
+from solver.neighbours import neighbour_list
+
+#: spacing and radii of the regular test lattice (m)
+L0 = 0.01
+RE_SMALL = 2.1 * L0
+RE_LAP = 4.0 * L0
+
+
+@pytest.fixture(scope="session")
+def lattice():
+    """A 30 x 30 square fluid lattice; ``interior`` marks particles with full neighbourhoods.
+
+    Returns ``(position, kind, start, index, interior, lattice_constants)``.
+    """
+    n = 30
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    position = np.column_stack([(i.ravel() + 0.5) * L0, (j.ravel() + 0.5) * L0])
+    kind = np.zeros(len(position), np.int8)
+    start, index = neighbour_list(position, kind, RE_LAP + 0.5 * L0)
+    margin = RE_LAP + 0.1 * L0
+    interior = np.all((position > margin) & (position < n * L0 - margin), axis=1)
+    return position, kind, start, index, interior, lattice_constants(L0, RE_SMALL, RE_SMALL, RE_LAP)
