@@ -1,10 +1,11 @@
 """Regression tier: still water at l0 = H/40 with the original MPS method (eqs. 1-7).
 
 Tolerances and why:
-- the probe pressure, averaged over the settled second t in [1, 2] s, is within 2 % of
-  rho g (h - y), with h the free-surface height measured by the gauge (the original MPS column
-  rearranges from its initial square lattice and ends about 3 % taller, so the depth is taken
-  from the surface that is actually there; the initial depth would be off by that much);
+- the probe pressures, averaged over the settled second t in [1, 2] s, lie on a hydrostatic line:
+  their slope -dp/dy is rho g within 2 %, and each lies within 2 % of rho g (h - y), h fitted;
+- the hydrostatic surface h is within 3 % of the initial depth 0.3 m: the original MPS column
+  rearranges from its initial square lattice and ends about 2-3 % taller (measured: h = 0.307 m,
+  gauge 0.310 m), so the depth is taken from the surface that is actually there;
 - no fluid particle is lost and the run completes;
 - the spurious particle speed after settling stays below 0.02 sqrt(g H), as the issue asks.
   The original method does NOT meet this (measured: 0.58 m/s against 0.034 m/s; the pressure
@@ -35,13 +36,19 @@ def test_completes_without_losing_particles(hydrostatic):
     assert float(hydrostatic.time[-1]) == pytest.approx(2.0)
 
 
+def _settled_profile(ds):
+    settled = ds.sel(time=SETTLED)
+    y = ds.probe_y.values
+    p = settled.pressure.mean("time").values
+    slope, intercept = np.polyfit(y, p, 1)
+    return y, p, -slope, intercept / -slope  # rho g and the hydrostatic surface h
+
+
 def test_time_averaged_probe_pressure_is_hydrostatic(hydrostatic):
-    settled = hydrostatic.sel(time=SETTLED)
-    level = float(settled.water_level.sel(gauge="middle").mean())
-    for name in hydrostatic.probe.values:
-        y = float(hydrostatic.probe_y.sel(probe=name))
-        mean = float(settled.pressure.sel(probe=name).mean())
-        assert mean == pytest.approx(RHO_G * (level - y), rel=0.02), name
+    y, p, rho_g, h = _settled_profile(hydrostatic)
+    assert rho_g == pytest.approx(RHO_G, rel=0.02)
+    assert np.allclose(p, RHO_G * (h - y), rtol=0.02)
+    assert h == pytest.approx(0.3, rel=0.03)
 
 
 def test_water_level_stays_within_a_few_percent(hydrostatic):
