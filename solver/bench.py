@@ -18,8 +18,11 @@ CASES = {
 BENCH_TIME = 0.15
 
 
-def measure(scene_name, l0, method="original", end=BENCH_TIME):
-    """Run one scene for ``end`` seconds and return a benchmark record (dict)."""
+def measure(scene_name, l0, method="original", end=BENCH_TIME, overrides=()):
+    """Run one scene for ``end`` seconds and return a benchmark record (dict).
+
+    ``overrides`` are extra ``key=value`` scene overrides (e.g. ``pressure_solver.method=...``).
+    """
     import numba
 
     from solver.scene import load_scene
@@ -33,6 +36,7 @@ def measure(scene_name, l0, method="original", end=BENCH_TIME):
             f"time.output_interval={end / 10}",
             f"method={method}",
             "snapshots=[]",
+            *overrides,
         ],
     )
     sim = Simulation(scene)

@@ -20,10 +20,10 @@ import numpy as np
 from numba import prange
 
 from solver.kinds import DUMMY, FLUID
-from solver.operators import DIM, weight
+from solver.operators import DIM, SUM_FASTMATH, weight_r2
 
 
-@numba.njit(parallel=True, cache=True)
+@numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
 def explicit_step(
     position,
     velocity,
@@ -46,21 +46,24 @@ def explicit_step(
     before any is updated.
     """
     n = position.shape[0]
+    re2 = re_laplacian * re_laplacian
     if viscosity > 0.0:
         for i in prange(n):
             if kind[i] != FLUID:
                 continue
             xi = position[i, 0]
             yi = position[i, 1]
+            ui = velocity[i, 0]
+            vi = velocity[i, 1]
             sx = 0.0
             sy = 0.0
             for k in range(start[i], start[i + 1]):
                 j = index[k]
-                w = weight(np.hypot(position[j, 0] - xi, position[j, 1] - yi), re_laplacian)
-                if w == 0.0:
-                    continue
-                sx += w * (velocity[j, 0] - velocity[i, 0])
-                sy += w * (velocity[j, 1] - velocity[i, 1])
+                dx = position[j, 0] - xi
+                dy = position[j, 1] - yi
+                w = weight_r2(dx * dx + dy * dy, re_laplacian, re2, True)
+                sx += w * (velocity[j, 0] - ui)
+                sy += w * (velocity[j, 1] - vi)
             accel[i, 0] = viscosity * laplacian_coef * sx
             accel[i, 1] = viscosity * laplacian_coef * sy
     else:
@@ -93,6 +96,17 @@ def collide(position, velocity, kind, start, index, distance, restitution, dt, s
             continue
         xi = position[i, 0]
         yi = position[i, 1]
+        # most particles have no neighbour that close: a branch-free scan (which vectorises)
+        # finds them, and only the others take the loop below
+        r2min = distance * distance
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            dx = position[j, 0] - xi
+            dy = position[j, 1] - yi
+            r2 = dx * dx + dy * dy
+            r2min = min(r2min, r2 if r2 > 0.0 else r2min)
+        if r2min >= distance * distance:
+            continue
         hit = 0
         for k in range(start[i], start[i + 1]):
             j = index[k]
@@ -152,6 +166,7 @@ def correct(
     particles still read them.  Returns the largest fluid speed after the correction (m/s).
     """
     n = position.shape[0]
+    re2 = re_gradient * re_gradient
     for i in prange(n):
         if kind[i] != FLUID:
             continue
@@ -160,24 +175,25 @@ def correct(
         pmin = pressure[i]
         for k in range(start[i], start[i + 1] if use_minimum else start[i]):
             j = index[k]
-            if kind[j] == DUMMY:
+            if kind[j] == DUMMY or pressure[j] >= pmin:
                 continue
-            r = np.hypot(position[j, 0] - xi, position[j, 1] - yi)
-            if r < re_gradient and pressure[j] < pmin:
+            dx = position[j, 0] - xi
+            dy = position[j, 1] - yi
+            if dx * dx + dy * dy < re2:
                 pmin = pressure[j]
         gx = 0.0
         gy = 0.0
         wsum = 0.0
+        # branchy on purpose: most candidates lie beyond re_gradient, and skipping them is cheaper
+        # than the vectorised loop (measured)
         for k in range(start[i], start[i + 1]):
             j = index[k]
-            if kind[j] == DUMMY:
-                continue
             dx = position[j, 0] - xi
             dy = position[j, 1] - yi
             r2 = dx * dx + dy * dy
-            w = weight(np.sqrt(r2), re_gradient)
-            if w == 0.0:
+            if r2 >= re2 or r2 <= 0.0 or kind[j] == DUMMY:  # weight(r, re) == 0
                 continue
+            w = re_gradient / np.sqrt(r2) - 1.0
             f = w * (pressure[j] - pmin) / r2
             gx += f * dx
             gy += f * dy

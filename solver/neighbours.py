@@ -46,9 +46,23 @@ def cell_sort(position, cell_size):
     return order, cell_start, nx, ny, x0, y0
 
 
+#: the search grid has cells of ``radius / SEARCH_SUBCELLS``: a particle scans
+#: ``(2 SEARCH_SUBCELLS + 1)^2`` cells, ``(2 + 1 / SEARCH_SUBCELLS)^2 radius^2`` of area
+#: (``9 radius^2`` with cells of one radius)
+SEARCH_SUBCELLS = 2
+
+
 @numba.njit(parallel=True, cache=True)
-def _count_neighbours(position, kind, order, cell_start, nx, ny, x0, y0, cell_size, radius):
+def _count_neighbours(
+    position, sorted_x, sorted_y, kind, order, cell_start, nx, ny, x0, y0, cell_size, radius
+):
+    """Neighbours of every particle within ``radius`` (cells of any size ``<= radius``).
+
+    ``sorted_x``/``sorted_y`` hold the coordinates in cell order (``sorted_x[slot] =
+    position[order[slot], 0]``): the scan reads them contiguously.
+    """
     n = position.shape[0]
+    reach = int(np.ceil(radius / cell_size))
     count = np.zeros(n, np.int64)
     r2max = radius * radius
     for i in prange(n):
@@ -59,26 +73,37 @@ def _count_neighbours(position, kind, order, cell_start, nx, ny, x0, y0, cell_si
         cx = int((xi - x0) / cell_size)
         cy = int((yi - y0) / cell_size)
         c = 0
-        for ax in range(max(cx - 1, 0), min(cx + 2, nx)):
-            for ay in range(max(cy - 1, 0), min(cy + 2, ny)):
-                cid = ax * ny + ay
-                for slot in range(cell_start[cid], cell_start[cid + 1]):
-                    j = order[slot]
-                    if j == i:
-                        continue
-                    dx = position[j, 0] - xi
-                    dy = position[j, 1] - yi
-                    if dx * dx + dy * dy < r2max:
-                        c += 1
-        count[i] = c
+        lo_y = max(cy - reach, 0)
+        hi_y = min(cy + reach, ny - 1)
+        for ax in range(max(cx - reach, 0), min(cx + reach + 1, nx)):
+            # the cells (ax, lo_y .. hi_y) are consecutive: one run of slots
+            for slot in range(cell_start[ax * ny + lo_y], cell_start[ax * ny + hi_y + 1]):
+                dx = sorted_x[slot] - xi
+                dy = sorted_y[slot] - yi
+                c += 1 if dx * dx + dy * dy < r2max else 0  # branch-free: vectorises
+        count[i] = max(c - 1, 0)  # less the particle itself
     return count
 
 
 @numba.njit(parallel=True, cache=True)
 def _fill_neighbours(
-    position, kind, order, cell_start, nx, ny, x0, y0, cell_size, radius, start, index
+    position,
+    sorted_x,
+    sorted_y,
+    kind,
+    order,
+    cell_start,
+    nx,
+    ny,
+    x0,
+    y0,
+    cell_size,
+    radius,
+    start,
+    index,
 ):
     n = position.shape[0]
+    reach = int(np.ceil(radius / cell_size))
     r2max = radius * radius
     for i in prange(n):
         if kind[i] == DUMMY:
@@ -88,18 +113,15 @@ def _fill_neighbours(
         cx = int((xi - x0) / cell_size)
         cy = int((yi - y0) / cell_size)
         k = start[i]
-        for ax in range(max(cx - 1, 0), min(cx + 2, nx)):
-            for ay in range(max(cy - 1, 0), min(cy + 2, ny)):
-                cid = ax * ny + ay
-                for slot in range(cell_start[cid], cell_start[cid + 1]):
-                    j = order[slot]
-                    if j == i:
-                        continue
-                    dx = position[j, 0] - xi
-                    dy = position[j, 1] - yi
-                    if dx * dx + dy * dy < r2max:
-                        index[k] = j
-                        k += 1
+        lo_y = max(cy - reach, 0)
+        hi_y = min(cy + reach, ny - 1)
+        for ax in range(max(cx - reach, 0), min(cx + reach + 1, nx)):
+            for slot in range(cell_start[ax * ny + lo_y], cell_start[ax * ny + hi_y + 1]):
+                dx = sorted_x[slot] - xi
+                dy = sorted_y[slot] - yi
+                if dx * dx + dy * dy < r2max and order[slot] != i:
+                    index[k] = order[slot]
+                    k += 1
 
 
 @numba.njit(cache=True)
@@ -107,18 +129,39 @@ def neighbour_list(position, kind, radius):
     """CSR neighbour list of all particles within ``radius``.
 
     Works for any particle order; particles sorted by :func:`cell_sort` beforehand make the memory
-    access local (then ``order`` is the identity).  Returns ``(start, index)`` with ``start`` of
-    length N + 1 (int64) and ``index`` int32.
+    access local.  The search uses cells of ``radius / SEARCH_SUBCELLS``.  Returns
+    ``(start, index)`` with ``start`` of length N + 1 (int64) and ``index`` int32.
     """
-    order, cell_start, nx, ny, x0, y0 = cell_sort(position, radius)
-    count = _count_neighbours(position, kind, order, cell_start, nx, ny, x0, y0, radius, radius)
+    cell_size = radius / SEARCH_SUBCELLS
+    order, cell_start, nx, ny, x0, y0 = cell_sort(position, cell_size)
+    sorted_x = np.empty(position.shape[0])
+    sorted_y = np.empty(position.shape[0])
+    for slot in range(position.shape[0]):
+        sorted_x[slot] = position[order[slot], 0]
+        sorted_y[slot] = position[order[slot], 1]
+    count = _count_neighbours(
+        position, sorted_x, sorted_y, kind, order, cell_start, nx, ny, x0, y0, cell_size, radius
+    )
     n = position.shape[0]
     start = np.zeros(n + 1, np.int64)
     for i in range(n):
         start[i + 1] = start[i] + count[i]
     index = np.empty(start[n], np.int32)
     _fill_neighbours(
-        position, kind, order, cell_start, nx, ny, x0, y0, radius, radius, start, index
+        position,
+        sorted_x,
+        sorted_y,
+        kind,
+        order,
+        cell_start,
+        nx,
+        ny,
+        x0,
+        y0,
+        cell_size,
+        radius,
+        start,
+        index,
     )
     return start, index
 

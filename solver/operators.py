@@ -21,9 +21,27 @@ def weight(r, re):
     return re / r - 1.0
 
 
-@numba.njit(parallel=True, cache=True)
+#: fast-math flags of the neighbour-loop kernels: LLVM may reorder their floating-point sums (and
+#: nothing else: every pair term is computed exactly), which lets it vectorise the loops
+SUM_FASTMATH = {"reassoc"}
+
+
+@numba.njit(inline="always")
+def weight_r2(r2, re, re2, include):
+    """``weight(sqrt(r2), re)`` if ``include``, else 0, from the squared distance, branch-free.
+
+    Outside the radius the square root and division still run (on ``re2``, harmlessly) so that
+    a loop over neighbours vectorises.
+    """
+    inside = include and r2 < re2 and r2 > 0.0
+    w = re / np.sqrt(r2 if inside else re2) - 1.0
+    return w if inside else 0.0
+
+
+@numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
 def number_density(position, rows, start, index, re, out):
     """Particle number density, eq. (5): ``n_i = sum_{j != i} w(r_ij)`` over all particles."""
+    re2 = re * re
     for i in prange(position.shape[0]):
         if not rows[i]:
             out[i] = 0.0
@@ -33,8 +51,9 @@ def number_density(position, rows, start, index, re, out):
         s = 0.0
         for k in range(start[i], start[i + 1]):
             j = index[k]
-            r = np.hypot(position[j, 0] - xi, position[j, 1] - yi)
-            s += weight(r, re)
+            dx = position[j, 0] - xi
+            dy = position[j, 1] - yi
+            s += weight_r2(dx * dx + dy * dy, re, re2, True)
         out[i] = s
 
 

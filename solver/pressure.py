@@ -24,7 +24,7 @@ import numpy as np
 from numba import prange
 
 from solver.kinds import DUMMY
-from solver.operators import weight
+from solver.operators import SUM_FASTMATH
 
 
 @numba.njit(parallel=True, cache=True)
@@ -55,6 +55,7 @@ def assemble_poisson(
     ``col``/``val`` have the capacity of the neighbour list: row ``i`` uses the slots
     ``start[i] .. start[i] + row_len[i]``.
     """
+    re2 = re * re
     for i in prange(position.shape[0]):
         row_len[i] = 0
         if not unknown[i]:
@@ -68,10 +69,12 @@ def assemble_poisson(
             j = index[k]
             if kind[j] == DUMMY:
                 continue
-            w = weight(np.hypot(position[j, 0] - xi, position[j, 1] - yi), re)
-            if w == 0.0:
+            dx = position[j, 0] - xi
+            dy = position[j, 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 >= re2 or r2 <= 0.0:  # weight(r, re) == 0
                 continue
-            a = coef * w
+            a = coef * (re / np.sqrt(r2) - 1.0)
             d += a
             if unknown[j]:
                 col[m] = j
@@ -133,70 +136,456 @@ def _matvec(diag, start, row_len, col, val, x, out):
         out[i] = s
 
 
-@numba.njit(parallel=True, cache=True)
-def pcg_jacobi(diag, start, row_len, col, val, rhs, unknown, x, tolerance, max_iterations, work):
-    """Jacobi-preconditioned conjugate gradients, warm-started from ``x`` (solved in place).
+@numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
+def _residual(diag, start, row_len, col, val, rhs, x, out):
+    """``out = rhs - A x``; returns ``||out||^2``."""
+    rr = 0.0
+    for i in prange(diag.shape[0]):
+        s = diag[i] * x[i]
+        for k in range(start[i], start[i] + row_len[i]):
+            s += val[k] * x[col[k]]
+        ri = rhs[i] - s
+        out[i] = ri
+        rr += ri * ri
+    return rr
 
-    Stops when ``||rhs - A x|| <= tolerance * ||rhs||``.  ``work`` is a (3, N) scratch array.
-    Returns ``(iterations, relative residual)``.
-    """
-    n = diag.shape[0]
-    r = work[0]
-    z = work[1]
-    p = work[2]
-    for i in prange(n):
+
+@numba.njit(parallel=True, cache=True)
+def _prepare(rhs, unknown, x):
+    """Zero ``x`` off the unknowns; returns ``||rhs||^2``."""
+    bb = 0.0
+    for i in prange(rhs.shape[0]):
         if not unknown[i]:
             x[i] = 0.0
-    bnorm2 = 0.0
-    for i in prange(n):
-        bnorm2 += rhs[i] * rhs[i]
-    if bnorm2 == 0.0:
-        for i in prange(n):
-            x[i] = 0.0
-        return 0, 0.0
-    bnorm = np.sqrt(bnorm2)
-    _matvec(diag, start, row_len, col, val, x, r)
+        bb += rhs[i] * rhs[i]
+    return bb
+
+
+@numba.njit(parallel=True, cache=True)
+def _jacobi(diag, r, z):
+    """``z = D^-1 r``; returns ``r . z``."""
     rz = 0.0
-    rnorm2 = 0.0
-    for i in prange(n):
-        ri = rhs[i] - r[i]
+    for i in prange(r.shape[0]):
+        zi = r[i] / diag[i]
+        z[i] = zi
+        rz += r[i] * zi
+    return rz
+
+
+@numba.njit(parallel=True, cache=True)
+def _cg_update(diag, alpha, p, w, x, r, z):
+    """``x += alpha p``, ``r -= alpha w``, ``z = D^-1 r``; returns ``(||r||^2, r . z)``."""
+    rr = 0.0
+    rz = 0.0
+    for i in prange(x.shape[0]):
+        x[i] += alpha * p[i]
+        ri = r[i] - alpha * w[i]
         r[i] = ri
         zi = ri / diag[i]
         z[i] = zi
-        p[i] = zi
+        rr += ri * ri
         rz += ri * zi
-        rnorm2 += ri * ri
-    if np.sqrt(rnorm2) <= tolerance * bnorm:
-        return 0, np.sqrt(rnorm2) / bnorm
-    q = z  # z is recomputed from r after q is used, so it can hold A p meanwhile
+    return rr, rz
+
+
+@numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
+def _cg_direction(diag, start, row_len, col, val, beta, z, p, w):
+    """``p = z + beta p`` and ``w = A p`` as ``A z + beta w`` (one pass); returns ``p . w``.
+
+    ``beta == 0`` starts afresh (``p = z``, ``w = A z``) whatever ``p`` and ``w`` hold.
+    """
+    pw = 0.0
+    for i in prange(diag.shape[0]):
+        q = diag[i] * z[i]
+        for k in range(start[i], start[i] + row_len[i]):
+            q += val[k] * z[col[k]]
+        if beta == 0.0:
+            wi = q
+            pi = z[i]
+        else:
+            wi = q + beta * w[i]
+            pi = z[i] + beta * p[i]
+        w[i] = wi
+        p[i] = pi
+        pw += pi * wi
+    return pw
+
+
+@numba.njit(cache=True)
+def pcg_jacobi(diag, start, row_len, col, val, rhs, unknown, x, tolerance, max_iterations, work):
+    """Jacobi-preconditioned conjugate gradients, warm-started from ``x`` (solved in place).
+
+    Stops when ``||rhs - A x|| <= tolerance * ||rhs||``.  ``work`` is a (3, N) or (4, N) scratch
+    array.  Returns ``(iterations, relative residual)``; the residual is recomputed from ``x`` at
+    the end (and the iteration restarts from it in the rare case that the recursive residual
+    drifted).  One iteration is two parallel passes: ``x, r, z`` and then ``p, w = A p``, with
+    ``A p = A z + beta A p_old`` so that the matrix product needs no separate pass.
+    """
+    r = work[0]
+    p = work[1]
+    w = work[2]
+    z = work[3] if work.shape[0] > 3 else np.empty_like(r)
+    bnorm2 = _prepare(rhs, unknown, x)
+    if bnorm2 == 0.0:
+        x[:] = 0.0
+        return 0, 0.0
+    target = tolerance * tolerance * bnorm2
     iterations = 0
-    while iterations < max_iterations:
-        iterations += 1
-        _matvec(diag, start, row_len, col, val, p, q)
-        pq = 0.0
-        for i in prange(n):
-            pq += p[i] * q[i]
-        if pq <= 0.0:
+    rr = _residual(diag, start, row_len, col, val, rhs, x, r)
+    while rr > target and iterations < max_iterations:
+        rz = _jacobi(diag, r, z)
+        pw = _cg_direction(diag, start, row_len, col, val, 0.0, z, p, w)
+        while iterations < max_iterations and pw > 0.0:
+            iterations += 1
+            rr, rz_new = _cg_update(diag, rz / pw, p, w, x, r, z)
+            if rr <= target:
+                break
+            pw = _cg_direction(diag, start, row_len, col, val, rz_new / rz, z, p, w)
+            rz = rz_new
+        rr = _residual(diag, start, row_len, col, val, rhs, x, r)
+        if not pw > 0.0:
             break
-        alpha = rz / pq
-        rnorm2 = 0.0
-        for i in prange(n):
-            x[i] += alpha * p[i]
-            ri = r[i] - alpha * q[i]
-            r[i] = ri
-            rnorm2 += ri * ri
-        if np.sqrt(rnorm2) <= tolerance * bnorm:
+    return iterations, np.sqrt(rr / bnorm2)
+
+
+# -- deflation: aggregation coarse space -------------------------------------------------------
+
+
+@numba.njit(parallel=True, cache=True)
+def _attach(start, row_len, col, val, unknown, seed, agg):
+    """Pass 2 of :func:`aggregate`; returns the number of unknowns with no seeded neighbour."""
+    orphans = 0
+    for i in prange(row_len.shape[0]):
+        if not unknown[i] or seed[i] or row_len[i] == 0:
+            continue
+        best = -1
+        strongest = 0.0
+        for k in range(start[i], start[i] + row_len[i]):
+            j = col[k]
+            if seed[j] and -val[k] > strongest:
+                strongest = -val[k]
+                best = agg[j]
+        agg[i] = best
+        if best < 0:
+            orphans += 1
+    return orphans
+
+
+@numba.njit(cache=True)
+def aggregate(start, row_len, col, val, unknown, theta, agg, seed):
+    """Greedy aggregation of the unknowns (Vanek, Mandel & Brezina 1996), returns their number.
+
+    ``j`` is a strong neighbour of ``i`` when ``|a_ij| >= theta max_k |a_ik|``.  Pass 1: an unknown
+    whose strong neighbours are all free becomes a seed and takes them into its aggregate.  Pass
+    2: every other unknown joins the pass-1 aggregate it is most strongly connected to.  Unknowns
+    without off-diagonal entries (and non-unknowns) stay out (``agg = -1``): for them the Jacobi
+    step is exact.  ``seed`` (boolean, length N) marks the pass-1 members on return.
+    """
+    n = unknown.shape[0]
+    agg[:] = -1
+    seed[:] = False
+    na = 0
+    for i in range(n):
+        if not unknown[i] or agg[i] >= 0 or row_len[i] == 0:
+            continue
+        s = start[i]
+        e = s + row_len[i]
+        amax = 0.0
+        for k in range(s, e):
+            amax = max(amax, -val[k])
+        t = theta * amax
+        free = True
+        for k in range(s, e):
+            if -val[k] >= t and agg[col[k]] >= 0:
+                free = False
+                break
+        if not free:
+            continue
+        agg[i] = na
+        seed[i] = True
+        for k in range(s, e):
+            if -val[k] >= t:
+                agg[col[k]] = na
+                seed[col[k]] = True
+        na += 1
+    if _attach(start, row_len, col, val, unknown, seed, agg) > 0:
+        for i in range(n):  # no pass-1 neighbour (not expected): an aggregate of its own
+            if unknown[i] and row_len[i] > 0 and agg[i] < 0:
+                agg[i] = na
+                na += 1
+    return na
+
+
+@numba.njit(parallel=True, cache=True)
+def _coarse_rows(diag, start, row_len, col, val, agg, sp_len, sp_col, sp_val, marker):
+    """Rows of ``A Z`` (``Z`` the aggregate indicator matrix): the distinct aggregates per row.
+
+    Row ``i`` goes to the slots from ``start[i] + i`` (room for ``row_len[i] + 1`` entries) of
+    ``sp_col``/``sp_val``.  ``marker`` is a (threads, n_aggregates) scratch holding -1: during a
+    row, ``marker[t, c]`` is the slot of aggregate ``c`` in the row of thread ``t``.
+    """
+    for i in prange(diag.shape[0]):
+        mk = marker[numba.get_thread_id()]
+        base = start[i] + i
+        m = 0
+        if agg[i] >= 0:
+            sp_col[base] = agg[i]
+            sp_val[base] = diag[i]
+            mk[agg[i]] = base
+            m = 1
+        for k in range(start[i], start[i] + row_len[i]):
+            c = agg[col[k]]
+            if c < 0:
+                continue
+            q = mk[c]
+            if q >= 0:
+                sp_val[q] += val[k]
+            else:
+                q = base + m
+                mk[c] = q
+                sp_col[q] = c
+                sp_val[q] = val[k]
+                m += 1
+        for q in range(base, base + m):
+            mk[sp_col[q]] = -1
+        sp_len[i] = m
+
+
+@numba.njit(parallel=True, cache=True)
+def _extended_rows(start, row_len, col, val, sp_len, sp_col, sp_val, ext_ptr, ext_col, ext_val):
+    """Rows of ``[A | A Z]`` without gaps: ``A`` (off-diagonal part) then ``A Z`` (columns
+    ``n + aggregate``), so that one pass over a row applies ``A z - A Z y`` to ``[z; -y]``."""
+    n = row_len.shape[0]
+    for i in prange(n):
+        out = ext_ptr[i]
+        s = start[i]
+        for q in range(row_len[i]):
+            ext_col[out + q] = col[s + q]
+            ext_val[out + q] = val[s + q]
+        out += row_len[i]
+        base = start[i] + i
+        for q in range(sp_len[i]):
+            ext_col[out + q] = n + sp_col[base + q]
+            ext_val[out + q] = sp_val[base + q]
+
+
+@numba.njit(cache=True)
+def _coarse_matrix(agg, na, row_len, ext_ptr, ext_col, ext_val, azt_ptr, azt_row, azt_val):
+    """``(A Z)^T`` by coarse rows and the Cholesky factor of ``E = Z^T A Z`` (envelope storage).
+
+    ``A Z`` is the tail of the extended rows (see :func:`_extended_rows`).  Returns
+    ``(first, env_ptr, env, ok)``: row ``I`` of the factor holds columns ``first[I] .. I`` at
+    ``env[env_ptr[I] : env_ptr[I + 1]]``.  ``ok`` is False if ``E`` is not numerically positive
+    definite.  Aggregates are numbered in particle order, so ``E`` is banded and the envelope
+    small.
+    """
+    n = agg.shape[0]
+    azt_ptr[:] = 0
+    first = np.arange(na)
+    for i in range(n):
+        big = agg[i]
+        for q in range(ext_ptr[i] + row_len[i], ext_ptr[i + 1]):  # rows with entries: aggregated
+            c = ext_col[q] - n
+            azt_ptr[c + 1] += 1
+            first[big] = min(first[big], c)
+    for c in range(na):
+        azt_ptr[c + 1] += azt_ptr[c]
+    fill = azt_ptr[:na].copy()
+    env_ptr = np.empty(na + 1, np.int64)
+    env_ptr[0] = 0
+    for c in range(na):
+        env_ptr[c + 1] = env_ptr[c] + c - first[c] + 1
+    env = np.zeros(env_ptr[na])
+    for i in range(n):
+        big = agg[i]
+        if big < 0:
+            continue
+        base = env_ptr[big] - first[big]
+        for q in range(ext_ptr[i] + row_len[i], ext_ptr[i + 1]):
+            c = ext_col[q] - n
+            v = ext_val[q]
+            azt_row[fill[c]] = i
+            azt_val[fill[c]] = v
+            fill[c] += 1
+            if c <= big:
+                env[base + c] += v
+    # envelope Cholesky, row by row: fill-in stays inside the envelope
+    for big in range(na):
+        fi = first[big]
+        bi = env_ptr[big] - fi
+        for c in range(fi, big):
+            fc = first[c]
+            bc = env_ptr[c] - fc
+            s = env[bi + c]
+            for k in range(max(fi, fc), c):
+                s -= env[bi + k] * env[bc + k]
+            env[bi + c] = s / env[bc + c]
+        s = env[bi + big]
+        for k in range(fi, big):
+            s -= env[bi + k] * env[bi + k]
+        if not s > 0.0:
+            return first, env_ptr, env, False
+        env[bi + big] = np.sqrt(s)
+    return first, env_ptr, env, True
+
+
+@numba.njit(cache=True)
+def _coarse_solve(first, env_ptr, env, g):
+    """Solve ``E y = g`` in place with the envelope Cholesky factor of ``E``."""
+    na = g.shape[0]
+    for big in range(na):
+        fi = first[big]
+        bi = env_ptr[big] - fi
+        s = g[big]
+        for k in range(fi, big):
+            s -= env[bi + k] * g[k]
+        g[big] = s / env[bi + big]
+    for big in range(na - 1, -1, -1):
+        fi = first[big]
+        bi = env_ptr[big] - fi
+        y = g[big] / env[bi + big]
+        g[big] = y
+        for k in range(fi, big):
+            g[k] -= env[bi + k] * y
+
+
+@numba.njit(cache=True)
+def _restrict(azt_ptr, azt_row, azt_val, z, g):
+    """``g = (A Z)^T z`` (serial: a few entries per particle)."""
+    for c in range(g.shape[0]):
+        s = 0.0
+        for q in range(azt_ptr[c], azt_ptr[c + 1]):
+            s += azt_val[q] * z[azt_row[q]]
+        g[c] = s
+
+
+@numba.njit(parallel=True, cache=True)
+def _project_start(agg, row_len, ext_ptr, ext_col, ext_val, y, x, r):
+    """``x += Z y``, ``r -= A Z y``; returns ``||r||^2``."""
+    n = x.shape[0]
+    rr = 0.0
+    for i in prange(n):
+        if agg[i] >= 0:
+            x[i] += y[agg[i]]
+        s = r[i]
+        for q in range(ext_ptr[i] + row_len[i], ext_ptr[i + 1]):
+            s -= ext_val[q] * y[ext_col[q] - n]
+        r[i] = s
+        rr += s * s
+    return rr
+
+
+@numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
+def _deflated_direction(diag, agg, ext_ptr, ext_col, ext_val, beta, v, p, w):
+    """``p = z - Z y + beta p`` and ``w = A p = A z - A Z y + beta w``; returns ``p . w``.
+
+    ``v = [z; -y]`` with ``y = E^-1 (A Z)^T z``, which makes ``p`` A-orthogonal to the aggregate
+    space; one pass over the extended rows.  ``beta == 0`` starts afresh.
+    """
+    n = diag.shape[0]
+    pw = 0.0
+    for i in prange(n):
+        zi = v[i]
+        q = diag[i] * zi
+        for k in range(ext_ptr[i], ext_ptr[i + 1]):
+            q += ext_val[k] * v[ext_col[k]]
+        if agg[i] >= 0:
+            zi += v[n + agg[i]]
+        if beta == 0.0:
+            wi = q
+            pi = zi
+        else:
+            wi = q + beta * w[i]
+            pi = zi + beta * p[i]
+        w[i] = wi
+        p[i] = pi
+        pw += pi * wi
+    return pw
+
+
+@numba.njit(cache=True)
+def _coarse_step(azt_ptr, azt_row, azt_val, first, env_ptr, env, v, g):
+    """``v[n:] = -E^-1 (A Z)^T z`` for ``z = v[:n]``."""
+    n = v.shape[0] - g.shape[0]
+    _restrict(azt_ptr, azt_row, azt_val, v, g)
+    _coarse_solve(first, env_ptr, env, g)
+    for c in range(g.shape[0]):
+        v[n + c] = -g[c]
+
+
+@numba.njit(cache=True)
+def pcg_deflated(
+    diag,
+    start,
+    row_len,
+    col,
+    val,
+    rhs,
+    unknown,
+    x,
+    tolerance,
+    max_iterations,
+    agg,
+    ext_ptr,
+    ext_col,
+    ext_val,
+    azt_ptr,
+    azt_row,
+    azt_val,
+    first,
+    env_ptr,
+    env,
+    work,
+    v,
+    g,
+):
+    """Deflated Jacobi-PCG (Saad, Yeung, Erhel & Guyomarc'h 2000) on the aggregate space ``Z``.
+
+    The start is projected so that ``Z^T r = 0``; every search direction is made A-orthogonal to
+    ``Z`` (``p = z - Z E^-1 (A Z)^T z``, ``E = Z^T A Z`` by its Cholesky factor), so CG only
+    sees the spectrum left after the smooth (aggregate-wise constant) error is removed.  ``x``
+    is warm-started and solved in place; ``work`` is (3, N), ``v`` has N + n_aggregates entries
+    and ``g`` n_aggregates.  Stops on ``||rhs - A x|| <= tolerance ||rhs||``, the residual
+    recomputed at the end from the caller's matrix.  Two parallel passes per iteration, as in
+    :func:`pcg_jacobi`.
+    """
+    r = work[0]
+    p = work[1]
+    w = work[2]
+    n = x.shape[0]
+    z = v[:n]
+    bnorm2 = _prepare(rhs, unknown, x)
+    if bnorm2 == 0.0:
+        x[:] = 0.0
+        return 0, 0.0
+    target = tolerance * tolerance * bnorm2
+    iterations = 0
+    rr = _residual(diag, start, row_len, col, val, rhs, x, r)
+    while rr > target and iterations < max_iterations:
+        # x += Z E^-1 Z^T r, r -= A Z E^-1 Z^T r: now Z^T r = 0
+        g[:] = 0.0
+        for i in range(n):
+            if agg[i] >= 0:
+                g[agg[i]] += r[i]
+        _coarse_solve(first, env_ptr, env, g)
+        rr = _project_start(agg, row_len, ext_ptr, ext_col, ext_val, g, x, r)
+        if rr <= target:
             break
-        rz_new = 0.0
-        for i in prange(n):
-            zi = r[i] / diag[i]
-            z[i] = zi
-            rz_new += r[i] * zi
-        beta = rz_new / rz
-        rz = rz_new
-        for i in prange(n):
-            p[i] = z[i] + beta * p[i]
-    return iterations, np.sqrt(rnorm2) / bnorm
+        rz = _jacobi(diag, r, z)
+        _coarse_step(azt_ptr, azt_row, azt_val, first, env_ptr, env, v, g)
+        pw = _deflated_direction(diag, agg, ext_ptr, ext_col, ext_val, 0.0, v, p, w)
+        while iterations < max_iterations and pw > 0.0:
+            iterations += 1
+            rr, rz_new = _cg_update(diag, rz / pw, p, w, x, r, z)
+            if rr <= target:
+                break
+            _coarse_step(azt_ptr, azt_row, azt_val, first, env_ptr, env, v, g)
+            pw = _deflated_direction(diag, agg, ext_ptr, ext_col, ext_val, rz_new / rz, v, p, w)
+            rz = rz_new
+        rr = _residual(diag, start, row_len, col, val, rhs, x, r)
+        if not pw > 0.0:
+            break
+    return iterations, np.sqrt(rr / bnorm2)
 
 
 @numba.njit(parallel=True, cache=True)
@@ -221,7 +610,7 @@ class JacobiCG:
     name = "jacobi_cg"
 
     def __init__(self, n):
-        self.work = np.zeros((3, n))
+        self.work = np.zeros((4, n))
 
     def setup(self, diag, start, row_len, col, val, unknown):
         self.system = (diag, start, row_len, col, val)
@@ -245,7 +634,136 @@ class JacobiCG:
         )
 
 
-SOLVERS = {JacobiCG.name: JacobiCG}
+class DeflatedCG(JacobiCG):
+    """Jacobi-PCG deflated by an aggregation coarse space, rebuilt from the matrix at every set-up.
+
+    :meth:`setup` groups the unknowns into aggregates of strongly coupled particles
+    (:func:`aggregate`, threshold :attr:`theta`), forms ``A Z`` next to a gap-free copy of the
+    matrix rows and the Cholesky factor of the small coarse matrix ``Z^T A Z``; every
+    :meth:`solve` on the same matrix reuses them.  The coarse space removes the smooth error that
+    Jacobi-PCG needs most of its iterations for.  Rows of non-unknown particles belong to no
+    aggregate and stay identity rows.  If the coarse matrix is not numerically positive
+    definite, :meth:`solve` falls back to Jacobi-PCG.
+    """
+
+    name = "deflated_cg"
+    #: strong coupling: ``|a_ij| >= theta max_k |a_ik|``; with the Laplacian radius 4 l0 the
+    #: nearest neighbour has w = 3, so 0.2 takes in neighbours closer than about 2.5 l0
+    theta = 0.2
+
+    def __init__(self, n):
+        super().__init__(n)
+        self.agg = np.full(n, -1, np.int64)
+        self.seed = np.zeros(n, np.bool_)
+        self.sp_len = np.zeros(n, np.int64)
+        self.sp_col = np.zeros(0, np.int32)
+        self.sp_val = np.zeros(0)
+        self.ext_ptr = np.zeros(n + 1, np.int64)
+        self.ext_col = np.zeros(0, np.int32)
+        self.ext_val = np.zeros(0)
+        self.azt_ptr = np.zeros(1, np.int64)
+        self.azt_row = np.zeros(0, np.int32)
+        self.azt_val = np.zeros(0)
+        self.marker = np.full((numba.config.NUMBA_NUM_THREADS, 0), -1)
+        self.v = np.zeros(n)
+        self.g = np.zeros(0)
+        self.n_aggregates = 0
+        self.deflate = False
+
+    def setup(self, diag, start, row_len, col, val, unknown):
+        super().setup(diag, start, row_len, col, val, unknown)
+        n = diag.shape[0]
+        na = aggregate(start, row_len, col, val, unknown, self.theta, self.agg, self.seed)
+        spread = int(start[n]) + n
+        if self.sp_col.shape[0] < spread:
+            self.sp_col = np.zeros(int(spread * 1.25), np.int32)
+            self.sp_val = np.zeros(self.sp_col.shape[0])
+        if self.marker.shape[1] < na:
+            size = int(na * 1.25) + 16
+            self.marker = np.full((self.marker.shape[0], size), -1)
+            self.azt_ptr = np.zeros(size + 1, np.int64)
+            self.v = np.zeros(n + size)
+            self.g = np.zeros(size)
+        _coarse_rows(
+            diag,
+            start,
+            row_len,
+            col,
+            val,
+            self.agg,
+            self.sp_len,
+            self.sp_col,
+            self.sp_val,
+            self.marker,
+        )
+        np.cumsum(row_len + self.sp_len, out=self.ext_ptr[1:])
+        entries = int(self.ext_ptr[n])
+        if self.ext_col.shape[0] < entries:
+            self.ext_col = np.zeros(int(entries * 1.25) + 16, np.int32)
+            self.ext_val = np.zeros(self.ext_col.shape[0])
+            self.azt_row = np.zeros(self.ext_col.shape[0], np.int32)
+            self.azt_val = np.zeros(self.ext_col.shape[0])
+        _extended_rows(
+            start,
+            row_len,
+            col,
+            val,
+            self.sp_len,
+            self.sp_col,
+            self.sp_val,
+            self.ext_ptr,
+            self.ext_col,
+            self.ext_val,
+        )
+        self.first, self.env_ptr, self.env, ok = _coarse_matrix(
+            self.agg,
+            na,
+            row_len,
+            self.ext_ptr,
+            self.ext_col,
+            self.ext_val,
+            self.azt_ptr[: na + 1],
+            self.azt_row,
+            self.azt_val,
+        )
+        self.deflate = ok and na > 0
+        self.n_aggregates = na
+
+    def solve(self, rhs, x, tolerance, max_iterations):
+        """Solve in place, warm-started from ``x``; returns (iterations, relative residual)."""
+        if not self.deflate:
+            return super().solve(rhs, x, tolerance, max_iterations)
+        diag, start, row_len, col, val = self.system
+        n = diag.shape[0]
+        na = self.n_aggregates
+        return pcg_deflated(
+            diag,
+            start,
+            row_len,
+            col,
+            val,
+            rhs,
+            self.unknown,
+            x,
+            tolerance,
+            max_iterations,
+            self.agg,
+            self.ext_ptr,
+            self.ext_col,
+            self.ext_val,
+            self.azt_ptr[: na + 1],
+            self.azt_row,
+            self.azt_val,
+            self.first,
+            self.env_ptr,
+            self.env,
+            self.work[:3],
+            self.v[: n + na],
+            self.g[:na],
+        )
+
+
+SOLVERS = {JacobiCG.name: JacobiCG, DeflatedCG.name: DeflatedCG}
 
 
 def make_solver(name, n):

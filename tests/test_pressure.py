@@ -1,6 +1,7 @@
-"""Pressure Poisson assembly and the Jacobi-PCG solver (eqs. 3 and 6)."""
+"""Pressure Poisson assembly and the linear solvers of the pressure equation (eqs. 3 and 6)."""
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -119,3 +120,94 @@ def test_source_term_eq6():
     out = np.zeros(3)
     pressure.mps_source(density, unknown, 1.0, 1000.0, 1e-3, 0.2, out)
     assert np.allclose(out, [0.0, 0.2 * 1000.0 / 1e-6 * 0.01, 0.0])
+
+
+def _dirichlet_top_system():
+    position, kind = _column()
+    unknown = position[:, 1] < 0.14  # the top rows are Dirichlet
+    start, row_len, col, val, diag = _assemble(position, kind, unknown, 0.04)
+    return unknown, start, row_len, col, val, diag
+
+
+def _relative_residual(a, rhs, x):
+    return np.linalg.norm(rhs - a @ x) / np.linalg.norm(rhs)
+
+
+@pytest.mark.parametrize("method", sorted(pressure.SOLVERS))
+def test_solver_matches_direct_solve(method):
+    unknown, start, row_len, col, val, diag = _dirichlet_top_system()
+    a = _to_scipy(start, row_len, col, val, diag)
+    rng = np.random.default_rng(0)
+    rhs = np.where(unknown, rng.normal(size=len(diag)), 0.0)
+    solver = pressure.make_solver(method, len(diag))
+    solver.setup(diag, start, row_len, col, val, unknown)
+    x = rng.normal(size=len(diag))  # a poor start, non-zero on the identity rows too
+    iterations, residual = solver.solve(rhs, x, 1e-12, 1000)
+    assert residual <= 1e-12 and iterations > 0
+    # the reported residual is the true one
+    assert residual == pytest.approx(_relative_residual(a, rhs, x), rel=0.01, abs=1e-15)
+    assert np.allclose(x, spla.spsolve(a.tocsc(), rhs), rtol=1e-8, atol=1e-10)
+    assert np.all(x[~unknown] == 0.0)
+
+
+@pytest.mark.parametrize("method", sorted(pressure.SOLVERS))
+def test_solver_warm_start_from_the_solution_takes_no_iteration(method):
+    unknown, start, row_len, col, val, diag = _dirichlet_top_system()
+    rhs = np.where(unknown, 1.0, 0.0)
+    solver = pressure.make_solver(method, len(diag))
+    solver.setup(diag, start, row_len, col, val, unknown)
+    x = np.zeros(len(diag))
+    solver.solve(rhs, x, 1e-12, 1000)
+    iterations, residual = solver.solve(rhs, x, 1e-10, 1000)
+    assert iterations == 0 and residual <= 1e-10
+
+
+@pytest.mark.parametrize("method", sorted(pressure.SOLVERS))
+def test_one_setup_serves_several_right_hand_sides(method):
+    unknown, start, row_len, col, val, diag = _dirichlet_top_system()
+    a = _to_scipy(start, row_len, col, val, diag)
+    solver = pressure.make_solver(method, len(diag))
+    solver.setup(diag, start, row_len, col, val, unknown)
+    rng = np.random.default_rng(1)
+    for _ in range(2):
+        rhs = np.where(unknown, rng.normal(size=len(diag)), 0.0)
+        x = np.zeros(len(diag))
+        _, residual = solver.solve(rhs, x, 1e-10, 1000)
+        assert residual <= 1e-10
+        assert np.allclose(x, spla.spsolve(a.tocsc(), rhs), rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize("method", sorted(pressure.SOLVERS))
+def test_solver_zero_right_hand_side_gives_zero(method):
+    unknown, start, row_len, col, val, diag = _dirichlet_top_system()
+    solver = pressure.make_solver(method, len(diag))
+    solver.setup(diag, start, row_len, col, val, unknown)
+    x = np.ones(len(diag))
+    assert solver.solve(np.zeros(len(diag)), x, 1e-8, 100) == (0, 0.0)
+    assert np.all(x == 0.0)
+
+
+def test_aggregates_cover_the_coupled_unknowns_only():
+    unknown, start, row_len, col, val, diag = _dirichlet_top_system()
+    n = len(diag)
+    agg = np.zeros(n, np.int64)
+    na = pressure.aggregate(start, row_len, col, val, unknown, 0.2, agg, np.zeros(n, np.bool_))
+    coupled = unknown & (row_len > 0)
+    assert np.all(agg[~coupled] == -1) and np.all(agg[coupled] >= 0)
+    sizes = np.bincount(agg[coupled], minlength=na)
+    assert na > 1 and sizes.min() >= 1
+    # an aggregate is a connected neighbourhood: every member couples to another member
+    for i in np.flatnonzero(coupled):
+        members = agg[col[start[i] : start[i] + row_len[i]]] == agg[i]
+        assert sizes[agg[i]] == 1 or members.any()
+
+
+def test_deflation_needs_fewer_iterations_than_jacobi():
+    unknown, start, row_len, col, val, diag = _dirichlet_top_system()
+    rhs = np.where(unknown, 1.0, 0.0)
+    counts = {}
+    for method in ("jacobi_cg", "deflated_cg"):
+        solver = pressure.make_solver(method, len(diag))
+        solver.setup(diag, start, row_len, col, val, unknown)
+        counts[method] = solver.solve(rhs, np.zeros(len(diag)), 1e-10, 1000)[0]
+    assert counts["deflated_cg"] < counts["jacobi_cg"]
