@@ -52,6 +52,7 @@ def measure(scene_name, l0, method="original", end=BENCH_TIME, overrides=()):
     return {
         "scene": scene_name,
         "method": method,
+        "pressure_solver": scene["pressure_solver"]["method"],
         "l0": l0,
         "particles": particles,
         "steps": steps,
@@ -77,7 +78,8 @@ def main(args):
         else:
             share = "  ".join(f"{k} {100 * v:4.1f}%" for k, v in record["share"].items())
             print(
-                f"{scene_name:10s} {record['method']:8s} l0={l0 * 1000:5.2f} mm  "
+                f"{scene_name:10s} {record['method']:8s} {record['pressure_solver']:11s} "
+                f"l0={l0 * 1000:5.2f} mm  "
                 f"{record['particles']:7d} particles  {record['steps']:5d} steps  "
                 f"{record['particle_steps_per_s']:10.3g} particle-steps/s  "
                 f"{record['pressure_iterations_per_step']:6.1f} it/step  [{share}]",

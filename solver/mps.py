@@ -172,32 +172,35 @@ def correct(
             continue
         xi = position[i, 0]
         yi = position[i, 1]
+        # one pass: sum_j f_j (P_j - P_min) r_ij = sum_j f_j P_j r_ij - P_min sum_j f_j r_ij with
+        # f_j = w / r^2, and P_min found along the way
         pmin = pressure[i]
-        for k in range(start[i], start[i + 1] if use_minimum else start[i]):
-            j = index[k]
-            if kind[j] == DUMMY or pressure[j] >= pmin:
-                continue
-            dx = position[j, 0] - xi
-            dy = position[j, 1] - yi
-            if dx * dx + dy * dy < re2:
-                pmin = pressure[j]
-        gx = 0.0
-        gy = 0.0
+        sx = 0.0
+        sy = 0.0
+        spx = 0.0
+        spy = 0.0
         wsum = 0.0
-        # branchy on purpose: most candidates lie beyond re_gradient, and skipping them is cheaper
-        # than the vectorised loop (measured)
         for k in range(start[i], start[i + 1]):
             j = index[k]
             dx = position[j, 0] - xi
             dy = position[j, 1] - yi
             r2 = dx * dx + dy * dy
-            if r2 >= re2 or r2 <= 0.0 or kind[j] == DUMMY:  # weight(r, re) == 0
+            if r2 >= re2 or kind[j] == DUMMY:
+                continue
+            pj = pressure[j]
+            if use_minimum and pj < pmin:
+                pmin = pj
+            if r2 <= 0.0:  # weight(0, re) == 0
                 continue
             w = re_gradient / np.sqrt(r2) - 1.0
-            f = w * (pressure[j] - pmin) / r2
-            gx += f * dx
-            gy += f * dy
+            f = w / r2
+            sx += f * dx
+            sy += f * dy
+            spx += f * pj * dx
+            spy += f * pj * dy
             wsum += w
+        gx = spx - pmin * sx
+        gy = spy - pmin * sy
         norm = wsum if local else n0
         if norm > 0.0:
             gx *= DIM / norm

@@ -6,9 +6,19 @@ so one list built with the largest radius serves every operator.  ``participates
 particle ``j`` contributes to a sum; ``rows[i]`` whether the operator is evaluated at ``i``.
 """
 
-import numba
-import numpy as np
-from numba import prange
+import os
+
+# Numba's OpenMP worker threads spin while they wait for the next parallel loop.  On this
+# project's shared 2-core machine a spinning thread takes the core that the working thread (or
+# another job) needs: with one other busy process, the 2-thread dam break ran 1.8x slower than
+# with passive waiting, and two concurrent runs stalled each other for minutes.  Passive waiting
+# costs about 15 % on an idle machine.  It must be set before the first parallel kernel runs
+# (libgomp reads it when numba loads it); an explicit setting in the environment wins.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+from numba import prange  # noqa: E402
 
 DIM = 2
 

@@ -1,4 +1,4 @@
-"""Pressure Poisson equation: assembly in CSR form and a Jacobi-preconditioned CG solve.
+"""Pressure Poisson equation: assembly in CSR form and its CG solvers.
 
 The Poisson equations of the MPS step (eq. 6) and of the sub-flow field (eq. 10) share this
 module.  With the Laplacian model eq. (3), ``coef = 2d / (lambda n0)``, a row of the system reads
@@ -17,6 +17,17 @@ compressibility term (default 0.45e-9 1/Pa, the Koshizuka-lab sample code; water
 makes every row strictly diagonally dominant and removes the problem; when it is switched off,
 :func:`pin_isolated_groups` finds such groups (union-find over the matrix graph) and makes the first
 particle of each a Dirichlet particle, which fixes the free additive constant of its pressure.
+
+Solvers (``pressure_solver.method``, :data:`SOLVERS`), chosen by measurement: ``deflated_cg``
+(default) deflates Jacobi-PCG by an aggregation coarse space built from the matrix at every
+set-up: at l0 = 2 mm the dam break needs 16 iterations per step instead of about 170 at
+tolerance 1e-8, and the set-up costs about as much as five matrix products.  ``jacobi_cg`` is
+plain Jacobi-PCG.  Both warm-start from the previous pressure, keep identity rows identity,
+serve any number of right-hand sides per set-up and report the true relative residual
+``||b - A x|| / ||b||`` recomputed from the caller's matrix.  A CG iteration is two parallel
+passes (the update of ``x, r, z``, then the new direction ``p`` with ``A p = A z + beta A p_old``
+in the same pass as the matrix product), which keeps the number of thread synchronisations low
+on a shared 2-core machine.
 """
 
 import numba
@@ -125,15 +136,6 @@ def pin_isolated_groups(unknown, diag, start, row_len, col, val):
             unknown[i] = False
             pinned += 1
     return pinned
-
-
-@numba.njit(parallel=True, cache=True)
-def _matvec(diag, start, row_len, col, val, x, out):
-    for i in prange(diag.shape[0]):
-        s = diag[i] * x[i]
-        for k in range(start[i], start[i] + row_len[i]):
-            s += val[k] * x[col[k]]
-        out[i] = s
 
 
 @numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
@@ -384,10 +386,11 @@ def _coarse_matrix(agg, na, row_len, ext_ptr, ext_col, ext_val, azt_ptr, azt_row
     first = np.arange(na)
     for i in range(n):
         big = agg[i]
-        for q in range(ext_ptr[i] + row_len[i], ext_ptr[i + 1]):  # rows with entries: aggregated
+        for q in range(ext_ptr[i] + row_len[i], ext_ptr[i + 1]):
             c = ext_col[q] - n
             azt_ptr[c + 1] += 1
-            first[big] = min(first[big], c)
+            if big >= 0:  # (rows with entries are aggregated)
+                first[big] = min(first[big], c)
     for c in range(na):
         azt_ptr[c + 1] += azt_ptr[c]
     fill = azt_ptr[:na].copy()
@@ -398,16 +401,14 @@ def _coarse_matrix(agg, na, row_len, ext_ptr, ext_col, ext_val, azt_ptr, azt_row
     env = np.zeros(env_ptr[na])
     for i in range(n):
         big = agg[i]
-        if big < 0:
-            continue
-        base = env_ptr[big] - first[big]
+        base = env_ptr[big] - first[big] if big >= 0 else 0
         for q in range(ext_ptr[i] + row_len[i], ext_ptr[i + 1]):
             c = ext_col[q] - n
             v = ext_val[q]
             azt_row[fill[c]] = i
             azt_val[fill[c]] = v
             fill[c] += 1
-            if c <= big:
+            if 0 <= big and c <= big:
                 env[base + c] += v
     # envelope Cholesky, row by row: fill-in stays inside the envelope
     for big in range(na):
@@ -648,8 +649,8 @@ class DeflatedCG(JacobiCG):
 
     name = "deflated_cg"
     #: strong coupling: ``|a_ij| >= theta max_k |a_ik|``; with the Laplacian radius 4 l0 the
-    #: nearest neighbour has w = 3, so 0.2 takes in neighbours closer than about 2.5 l0
-    theta = 0.2
+    #: nearest neighbour has w = 3, so 0.3 takes in the neighbours closer than about 2.1 l0
+    theta = 0.3
 
     def __init__(self, n):
         super().__init__(n)

@@ -371,10 +371,12 @@ SCENE_SCHEMA: dict[str, Any] = _object(
             {
                 "method": _enum(
                     "Linear solver (see solver.pressure.SOLVERS); chosen by measurement. "
-                    "jacobi_cg: Jacobi-preconditioned CG; deflated_cg: Jacobi-PCG deflated by "
-                    "an aggregation coarse space (Saad et al. 2000), fewer iterations.",
-                    ["jacobi_cg", "deflated_cg"],
-                    "jacobi_cg",
+                    "deflated_cg: Jacobi-PCG deflated by an aggregation coarse space (Saad, "
+                    "Yeung, Erhel & Guyomarc'h 2000), about 10x fewer iterations than "
+                    "jacobi_cg at l0 = 2 mm and 3-4x less time per step; jacobi_cg: "
+                    "Jacobi-preconditioned CG.",
+                    ["deflated_cg", "jacobi_cg"],
+                    "deflated_cg",
                 ),
                 "tolerance": _number(
                     "Relative residual tolerance; project default.",

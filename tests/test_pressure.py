@@ -211,3 +211,20 @@ def test_deflation_needs_fewer_iterations_than_jacobi():
         solver.setup(diag, start, row_len, col, val, unknown)
         counts[method] = solver.solve(rhs, np.zeros(len(diag)), 1e-10, 1000)[0]
     assert counts["deflated_cg"] < counts["jacobi_cg"]
+
+
+@pytest.mark.parametrize("method", sorted(pressure.SOLVERS))
+def test_unknowns_without_unknown_neighbours(method):
+    # unknowns 5 l0 apart: every row is diagonal (no aggregates; the Jacobi step is exact)
+    position, kind = _column()
+    i = np.rint(position / 0.01 - 0.5).astype(int)
+    unknown = (i[:, 0] % 5 == 0) & (i[:, 1] % 5 == 0)
+    start, row_len, col, val, diag = _assemble(position, kind, unknown, 0.04)
+    assert row_len.max() == 0
+    rhs = np.where(unknown, 1.0, 0.0)
+    solver = pressure.make_solver(method, len(diag))
+    solver.setup(diag, start, row_len, col, val, unknown)
+    x = np.ones(len(diag))
+    iterations, residual = solver.solve(rhs, x, 1e-12, 100)
+    assert residual <= 1e-12
+    assert np.allclose(x, rhs / diag)

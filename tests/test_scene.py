@@ -112,7 +112,7 @@ def test_defaults_filled():
     }
     assert scene["collision"] == {"enabled": True, "distance": 0.5, "restitution": 0.2}
     assert scene["pressure_solver"] == {
-        "method": "jacobi_cg",
+        "method": "deflated_cg",
         "tolerance": 1.0e-8,
         "max_iterations": 5000,
     }
