@@ -1,8 +1,15 @@
 """Regression tier: still water at l0 = H/40 with the original MPS method (eqs. 1-7).
 
 Tolerances and why:
-- the probe pressures, averaged over the settled second t in [1, 2] s, lie on a hydrostatic line:
-  their slope -dp/dy is rho g within 2 %, and each lies within 2 % of rho g (h - y), h fitted;
+- the probe pressures, averaged over the settled window t in [1, 4] s, lie on a hydrostatic line:
+  their slope -dp/dy is rho g within 2 %, and each lies within 2 % of rho g (h - y), h fitted.
+  The original method's still water keeps a low-frequency breathing oscillation (0.5 s block
+  means swing by +-5 %), so a one-second mean is not converged: [1, 2] s gave 2.2 % with the
+  default solver, while [1, 4] s gives a slope error of 1.0 % and a largest probe deviation of
+  1.7 % (deflated CG, tolerance 1e-8).  The margin is small and depends on the solve: plain
+  Jacobi-CG at 1e-8 gives 0.6 %, deflated CG at 1e-10 gives 5.7 % (its column stays at 0.300 m
+  instead of expanding to 0.305 m).  This is the original method's accuracy, reported in the
+  solver-core issue, not a tolerance to widen;
 - the hydrostatic surface h is within 3 % of the initial depth 0.3 m: the original MPS column
   rearranges from its initial square lattice and ends about 2-3 % taller (measured: h = 0.307 m,
   gauge 0.310 m), so the depth is taken from the surface that is actually there;
@@ -20,12 +27,12 @@ import solver
 from solver.scene import load_scene
 
 RHO_G = 1000.0 * 9.81
-SETTLED = slice(1.0, 2.0)
+SETTLED = slice(1.0, 4.0)
 
 
 @pytest.fixture(scope="module")
 def hydrostatic():
-    scene = load_scene("hydrostatic")
+    scene = load_scene("hydrostatic", ["time.end=4.0"])
     assert scene["resolution"]["l0"] == pytest.approx(0.3 / 40)
     return solver.run(scene)
 
@@ -33,7 +40,7 @@ def hydrostatic():
 def test_completes_without_losing_particles(hydrostatic):
     assert hydrostatic.attrs["status"] == "completed"
     assert np.all(hydrostatic.fluid_particles == hydrostatic.fluid_particles[0])
-    assert float(hydrostatic.time[-1]) == pytest.approx(2.0)
+    assert float(hydrostatic.time[-1]) == pytest.approx(4.0)
 
 
 def _settled_profile(ds):
