@@ -1,5 +1,25 @@
-# The study workflow: rules live in workflow/rules/*.smk (see README.md).
+# The study workflow (README.md, "The study"): `snakemake -j2` runs the default study,
+# `snakemake -j2 --config study=quick` the CI smoke study. Rules live in workflow/rules/.
 from pathlib import Path
 
+
+report: "workflow/report/workflow.rst"
+
+
+include: "workflow/rules/common.smk"
+
+
 for rules in sorted(Path(workflow.basedir, "workflow", "rules").glob("*.smk")):
-    include: str(rules)
+    if rules.name != "common.smk":
+
+        include: str(rules)
+
+
+rule all:
+    # every run, figure, table and report of the chosen study variant, and the peak-timing
+    # check against the committed baselines
+    default_target: True
+    input:
+        "reports/study.html",
+        "reports/study.pdf",
+        "reports/data/peak_check.txt",

@@ -1,0 +1,459 @@
+"""Study figures (the paper's Fig. 1, 3, 5, 6, 7 style, convergence, work-precision, stability).
+
+Every function reads run files (netCDF written by the solver) or study tables, draws one figure,
+and writes it as ``<stem>.png`` and ``<stem>.pdf`` together with ``<stem>.csv``, the data the
+figure was drawn from (long format, SI units in the column names). Runs that went unstable are
+drawn up to where they stopped and named as such in the legend or a note; a missing measured
+series is said in the figure, never drawn.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from solver.analysis import experiments, reference, study, theory  # noqa: E402
+
+METHOD_LABEL = {"original": "original MPS", "subflow": "present (sub-flow)"}
+METHOD_COLOUR = {"original": "tab:blue", "subflow": "tab:red"}
+
+
+def save(fig, stem: str | Path, data: pd.DataFrame) -> None:
+    """Write ``stem.png``, ``stem.pdf`` and the figure's data ``stem.csv``."""
+    stem = str(stem)  # not Path.with_suffix: stems such as "fig6_sloshing_T1.3_pressure"
+    Path(stem).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(stem + ".png", dpi=130, bbox_inches="tight")
+    fig.savefig(stem + ".pdf", bbox_inches="tight")
+    plt.close(fig)
+    data.to_csv(stem + ".csv", index=False)
+
+
+def _open(path):
+    with xr.open_dataset(path) as ds:
+        return ds.load()
+
+
+def _status_note(ds) -> str:
+    status = ds.attrs.get("status", "?")
+    return "" if status == "completed" else f" [{status}]"
+
+
+def _label(ds) -> str:
+    return f"{METHOD_LABEL.get(ds.attrs['method'], ds.attrs['method'])}{_status_note(ds)}"
+
+
+def _scene(ds) -> dict:
+    return json.loads(ds.attrs["scene_json"])
+
+
+def fig1_dambreak(run_files, particle_files, stem) -> None:
+    """Fig. 1 style: free-surface shapes at Martin & Moyce times (particles of the finest runs,
+    one row per method) and surge front Z(T) and column height H(tau) against Martin & Moyce
+    (1952), every spacing and method."""
+    runs = [_open(f) for f in run_files]
+    snaps = [_open(f) for f in particle_files]
+    n_snap = max((s.sizes.get("snapshot", 0) for s in snaps), default=0)
+    ncols = max(n_snap, 2)
+    fig = plt.figure(figsize=(2.2 * ncols, 2.0 * len(snaps) + 3.2))
+    grid = fig.add_gridspec(len(snaps) + 1, ncols, height_ratios=[1] * len(snaps) + [1.6])
+    rows = []
+    for i, s in enumerate(snaps):
+        scene = _scene(s)
+        a, _ = study._column(scene)
+        factor = theory.dambreak_scales(a).surge_time_factor
+        for j in range(ncols):
+            ax = fig.add_subplot(grid[i, j])
+            ax.set_aspect("equal")
+            ax.set_xlim(0, scene["tank"]["length"])
+            ax.set_ylim(0, 0.32)
+            ax.tick_params(labelsize=6)
+            if j >= s.sizes.get("snapshot", 0):
+                ax.text(
+                    0.5,
+                    0.5,
+                    "no snapshot\n(run stopped)",
+                    ha="center",
+                    va="center",
+                    transform=ax.transAxes,
+                    fontsize=7,
+                )
+                continue
+            x = s["particle_x"].values[j]
+            y = s["particle_y"].values[j]
+            p = s["particle_pressure"].values[j]
+            ok = np.isfinite(x) & np.isfinite(y)
+            ax.scatter(x[ok], y[ok], s=0.4, c=p[ok], cmap="viridis", vmin=0, vmax=3000)
+            t = float(s["snapshot_time"].values[j])
+            ax.set_title(
+                f"{METHOD_LABEL[s.attrs['method']]}\nt={t:.3f} s, T={t * factor:.2f}", fontsize=7
+            )
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "panel": "shape",
+                        "method": s.attrs["method"],
+                        "l0_m": s.attrs["l0"],
+                        "time_s": t,
+                        "x_m": x[ok],
+                        "y_m": y[ok],
+                        "pressure_pa": p[ok],
+                    }
+                )
+            )
+    ax_front = fig.add_subplot(grid[-1, : ncols // 2])
+    ax_col = fig.add_subplot(grid[-1, ncols // 2 :])
+    table2 = reference.martin_moyce_surge_front()
+    table6 = reference.martin_moyce_column_height()
+    ax_front.plot(table2["T"], table2["Z"], "ko", ms=4, label="Martin & Moyce (1952)")
+    ax_col.plot(table6["tau"], table6["H"], "ko", ms=4, label="Martin & Moyce (1952)")
+    for ds in runs:
+        scene = _scene(ds)
+        a, n2 = study._column(scene)
+        t = ds["time"].values
+        style = {
+            "color": METHOD_COLOUR[ds.attrs["method"]],
+            "lw": 1,
+            "alpha": 0.4 + 0.6 * (ds.attrs["l0"] == min(r.attrs["l0"] for r in runs)),
+        }
+        label = f"{_label(ds)}, l0={ds.attrs['l0'] * 1000:g} mm"
+        if "surge_front" in ds:
+            T, Z = theory.surge_front_nondim(t, ds["surge_front"].values, a)
+            ax_front.plot(T, Z, label=label, **style)
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "panel": "surge_front",
+                        "method": ds.attrs["method"],
+                        "l0_m": ds.attrs["l0"],
+                        "T": T,
+                        "Z": Z,
+                    }
+                )
+            )
+        level = ds["water_level"].isel(gauge=0).values
+        tau, H = theory.column_height_nondim(t, level, a, n2)
+        ax_col.plot(tau, H, label=label, **style)
+        rows.append(
+            pd.DataFrame(
+                {
+                    "panel": "column_height",
+                    "method": ds.attrs["method"],
+                    "l0_m": ds.attrs["l0"],
+                    "tau": tau,
+                    "H": H,
+                }
+            )
+        )
+    ax_front.set(xlabel="T = t sqrt(2g/a)", ylabel="Z = x/a", xlim=(0, 4), ylim=(1, 4.2))
+    ax_col.set(xlabel="tau = t sqrt(g/a)", ylabel="H = h/(n^2 a)", xlim=(0, 3), ylim=(0, 1.05))
+    ax_front.legend(fontsize=6)
+    ax_front.set_title("surge front", fontsize=8)
+    ax_col.set_title("residual column", fontsize=8)
+    fig.suptitle(
+        "Dam break (Fig. 1 style): shapes (colour: pressure, Pa) and Martin & Moyce", fontsize=9
+    )
+    save(fig, stem, pd.concat(rows, ignore_index=True) if rows else pd.DataFrame())
+
+
+def pressure_history(run_files, probe, stem, title, t_window=None, measured_case=None) -> None:
+    """Fig. 3/6/7 style: probe pressure against time, one line per run (method), with the
+    measured series overlaid, aligned by cross-correlation, when ``data/experiments/`` has one
+    for ``measured_case``, and a plain note when it has none."""
+    runs = [_open(f) for f in run_files]
+    fig, ax = plt.subplots(figsize=(9, 3.6))
+    rows = []
+    for ds in runs:
+        t, p = study._probe_series(ds, probe)
+        if t_window is not None:
+            keep = (t >= t_window[0]) & (t <= t_window[1])
+            t, p = t[keep], p[keep]
+        ax.plot(
+            t,
+            p,
+            lw=0.7,
+            color=METHOD_COLOUR[ds.attrs["method"]],
+            label=f"{_label(ds)}, l0={ds.attrs['l0'] * 1000:g} mm",
+        )
+        rows.append(
+            pd.DataFrame(
+                {
+                    "series": ds.attrs["method"],
+                    "l0_m": ds.attrs["l0"],
+                    "time_s": t,
+                    "pressure_pa": p,
+                }
+            )
+        )
+    note = None
+    if measured_case is not None:
+        measured = experiments.find_measured_series(measured_case, "P1")
+        if measured is None:
+            note = (
+                f"No measured series for {measured_case} in data/experiments/: "
+                "the experiment is not overlaid."
+            )
+        else:
+            base = runs[0]
+            t_sim, p_sim = study._probe_series(base, probe)
+            period = float(_scene(base)["motion"]["period"])
+            lag = experiments_lag(t_sim, p_sim, measured, period)
+            tm = measured.time + lag
+            ax.plot(
+                tm,
+                measured.pressure,
+                "k-",
+                lw=0.8,
+                label=f"measured ({measured.metadata['source'][:40]}), shifted {lag:+.3f} s",
+            )
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "series": "measured",
+                        "l0_m": math.nan,
+                        "time_s": tm,
+                        "pressure_pa": measured.pressure,
+                    }
+                )
+            )
+            note = "Measured series aligned by cross-correlation (its time origin is not stated)."
+    if note:
+        ax.text(
+            0.01,
+            0.97,
+            note,
+            transform=ax.transAxes,
+            va="top",
+            fontsize=7,
+            bbox={"facecolor": "white", "alpha": 0.8, "lw": 0},
+        )
+    ax.set(xlabel="time (s)", ylabel=f"pressure at {probe} (Pa)", title=title)
+    ax.legend(fontsize=7, loc="upper right")
+    save(fig, stem, pd.concat(rows, ignore_index=True) if rows else pd.DataFrame())
+
+
+def experiments_lag(t_sim, p_sim, measured, period) -> float:
+    """Shift (s) for a measured series: cross-correlation over the simulated record."""
+    from solver.analysis.peaks import align_by_cross_correlation
+
+    return align_by_cross_correlation(t_sim, p_sim, measured.time, measured.pressure, period=period)
+
+
+def fig5_snapshots(particle_files, stem, title) -> None:
+    """Fig. 5 style: particle snapshots over one period after the ramp, coloured by pressure;
+    one row per method (a run that stopped before the snapshots shows a note)."""
+    snaps = [_open(f) for f in particle_files]
+    ncols = max(max((s.sizes.get("snapshot", 0) for s in snaps), default=0), 1)
+    cols = min(ncols, 4)
+    nrows_per = int(math.ceil(ncols / cols))
+    fig, axes = plt.subplots(
+        nrows_per * len(snaps),
+        cols,
+        squeeze=False,
+        figsize=(3.2 * cols, 1.2 * nrows_per * len(snaps) + 0.6),
+    )
+    rows = []
+    mappable = None
+    for i, s in enumerate(snaps):
+        scene = _scene(s)
+        n = s.sizes.get("snapshot", 0)
+        for j in range(nrows_per * cols):
+            ax = axes[i * nrows_per + j // cols, j % cols]
+            ax.set_aspect("equal")
+            ax.set_xlim(0, scene["tank"]["length"])
+            ax.set_ylim(0, min(scene["tank"]["height"], 0.2))
+            ax.tick_params(labelsize=6)
+            if j >= n:
+                if j == 0:
+                    ax.text(
+                        0.02,
+                        0.5,
+                        f"{_label(s)}: no snapshot\n(run stopped earlier)",
+                        transform=ax.transAxes,
+                        fontsize=7,
+                        va="center",
+                    )
+                continue
+            x, y = s["particle_x"].values[j], s["particle_y"].values[j]
+            p = s["particle_pressure"].values[j]
+            ok = np.isfinite(x) & np.isfinite(y)
+            mappable = ax.scatter(x[ok], y[ok], s=0.5, c=p[ok], cmap="viridis", vmin=0, vmax=1500)
+            t = float(s["snapshot_time"].values[j])
+            ax.set_title(f"{METHOD_LABEL[s.attrs['method']]}, t={t:.3f} s", fontsize=7)
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "method": s.attrs["method"],
+                        "l0_m": s.attrs["l0"],
+                        "time_s": t,
+                        "x_m": x[ok],
+                        "y_m": y[ok],
+                        "pressure_pa": p[ok],
+                    }
+                )
+            )
+    if mappable is not None:
+        fig.colorbar(mappable, ax=axes, shrink=0.6, label="pressure (Pa)")
+    fig.suptitle(title, fontsize=9)
+    save(fig, stem, pd.concat(rows, ignore_index=True) if rows else pd.DataFrame())
+
+
+def convergence_figure(metrics: pd.DataFrame, stem) -> None:
+    """Each case's metrics against spacing, both methods (log-log where positive)."""
+    cases = list(dict.fromkeys(metrics["case"]))
+    panels = [
+        (c, m) for c in cases for m in dict.fromkeys(metrics.loc[metrics["case"] == c, "metric"])
+    ]
+    ncols = 4
+    nrows = max(1, int(math.ceil(len(panels) / ncols)))
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.3 * ncols, 2.6 * nrows), squeeze=False)
+    for ax in axes.flat[len(panels) :]:
+        ax.axis("off")
+    for ax, (case, metric) in zip(axes.flat, panels, strict=False):
+        sub = metrics[(metrics["case"] == case) & (metrics["metric"] == metric)]
+        for method, group in sub.groupby("method"):
+            group = group.sort_values("l0_mm")
+            ax.plot(
+                group["l0_mm"],
+                group["value"],
+                "o-",
+                color=METHOD_COLOUR[method],
+                label=METHOD_LABEL[method],
+                ms=3,
+            )
+        ax.set_xscale("log")
+        values = sub["value"].to_numpy(float)
+        if np.all(values[np.isfinite(values)] > 0) and np.any(np.isfinite(values)):
+            ax.set_yscale("log")
+        ax.set_title(f"{case}: {metric}", fontsize=7)
+        ax.set_xlabel("l0 (mm)", fontsize=7)
+        ax.tick_params(labelsize=6)
+    if panels:
+        axes.flat[0].legend(fontsize=6)
+    fig.suptitle("Metrics against particle spacing (unstable runs have no value)", fontsize=9)
+    fig.tight_layout()
+    save(fig, stem, metrics)
+
+
+def work_precision_figure(points: pd.DataFrame, stem) -> None:
+    """Error against run time: one panel per case, one point per (method, spacing)."""
+    cases = list(dict.fromkeys(points["case"]))
+    ncols = min(3, max(1, len(cases)))
+    nrows = max(1, int(math.ceil(len(cases) / ncols)))
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.2 * ncols, 3.2 * nrows), squeeze=False)
+    for ax in axes.flat[len(cases) :]:
+        ax.axis("off")
+    for ax, case in zip(axes.flat, cases, strict=False):
+        sub = points[points["case"] == case]
+        for method, group in sub.groupby("method"):
+            group = group.sort_values("wall_time_s")
+            ok = np.isfinite(group["error"]) & (group["error"] > 0)
+            ax.plot(
+                group["wall_time_s"][ok],
+                group["error"][ok],
+                "o-",
+                ms=4,
+                color=METHOD_COLOUR[method],
+                label=METHOD_LABEL[method],
+            )
+            for _, r in group[ok].iterrows():
+                ax.annotate(f"{r['l0_mm']:g}", (r["wall_time_s"], r["error"]), fontsize=6)
+        positive = np.isfinite(sub["error"]) & (sub["error"] > 0)
+        if positive.any():
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+        else:
+            ax.text(
+                0.5,
+                0.5,
+                "no positive error to plot\n(single spacing, or unstable)",
+                ha="center",
+                va="center",
+                transform=ax.transAxes,
+                fontsize=7,
+            )
+        label = sub["error_definition"].iloc[0] if len(sub) else ""
+        ax.set_title(f"{case}\n{label}", fontsize=7)
+        ax.set_xlabel("wall time (s, benchmark TSV)", fontsize=7)
+        ax.set_ylabel("error", fontsize=7)
+        ax.tick_params(labelsize=6)
+        if positive.any():
+            ax.legend(fontsize=6)
+    fig.suptitle(
+        "Error against run time (labels: l0 in mm; zero-error and unstable runs left out)",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    save(fig, stem, points)
+
+
+def stability_figure(table: pd.DataFrame, run_files, stem) -> None:
+    """Stability study: Courant sweep outcome and the energy history of every stability run."""
+    runs = [_open(f) for f in run_files]
+    fig, (ax_c, ax_e) = plt.subplots(1, 2, figsize=(11, 3.6))
+    courant = table[table["test"] == "courant"]
+    rows = []
+    for method, group in courant.groupby("method"):
+        group = group.sort_values("sweep_value")
+        stable = group["stable"].astype(bool)
+        ax_c.plot(
+            group["sweep_value"],
+            group["simulated_s"] / group["end_time_s"],
+            "o-",
+            color=METHOD_COLOUR[method],
+            label=METHOD_LABEL[method],
+        )
+        ax_c.plot(
+            group["sweep_value"][~stable],
+            (group["simulated_s"] / group["end_time_s"])[~stable],
+            "x",
+            ms=9,
+            color=METHOD_COLOUR[method],
+        )
+    ax_c.set(
+        xscale="log",
+        xlabel="Courant number",
+        ylabel="fraction of end time reached",
+        title="Courant sweep (x: unstable)",
+        ylim=(0, 1.05),
+    )
+    ax_c.legend(fontsize=7)
+    swept = set(table.loc[np.isfinite(table["sweep_value"].to_numpy(float)), "case"])
+    for path, ds in zip(run_files, runs, strict=True):
+        case, method = Path(path).parts[-4], Path(path).parts[-3]
+        e = (ds["kinetic_energy"] + ds["potential_energy"]).values
+        t = ds["time"].values
+        if case in swept or e.size == 0 or not np.isfinite(e[0]) or e[0] == 0:
+            continue
+        label = f"{case.removeprefix('stability_')}, {method}{_status_note(ds)}"
+        ax_e.plot(t, e / e[0], lw=0.8, ls="-" if method == "original" else "--", label=label)
+        rows.append(
+            pd.DataFrame(
+                {
+                    "panel": "energy",
+                    "run": f"{case}/{method}",
+                    "status": ds.attrs["status"],
+                    "time_s": t,
+                    "energy_ratio": e / e[0],
+                }
+            )
+        )
+    ax_e.set(
+        xlabel="time (s)",
+        ylabel="E(t) / E(0)",
+        title="total energy of the stability runs (dashed: sub-flow)",
+    )
+    ax_e.legend(fontsize=5)
+    save(
+        fig,
+        stem,
+        pd.concat([table.assign(panel="table"), *rows], ignore_index=True) if rows else table,
+    )

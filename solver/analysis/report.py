@@ -1,0 +1,363 @@
+"""The study report: one self-contained HTML page (figures embedded as base64) and a PDF.
+
+:func:`build_sections` turns the study tables and figures into a list of sections (text,
+tables, figures); :func:`write_html` and :func:`write_pdf` render the same sections, so the
+two reports carry the same content. The PDF is drawn with matplotlib (``PdfPages``): text and
+tables as monospaced pages, figures as their PNG images.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+import importlib.metadata
+import os
+import platform
+import textwrap
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
+
+PACKAGES = ["numpy", "numba", "scipy", "xarray", "netCDF4", "pandas", "matplotlib", "snakemake"]
+
+
+@dataclass
+class Section:
+    """One report section: a title, paragraphs, tables (title, DataFrame) and figures."""
+
+    title: str
+    paragraphs: list[str] = field(default_factory=list)
+    tables: list[tuple[str, pd.DataFrame]] = field(default_factory=list)
+    figures: list[tuple[str, str]] = field(default_factory=list)  # (png path, caption)
+
+
+def provenance(sha: str) -> pd.DataFrame:
+    """Git SHA, package versions and the machine, as a two-column table."""
+    rows = [("solver version (git)", sha), ("python", platform.python_version())]
+    for name in PACKAGES:
+        try:
+            rows.append((name, importlib.metadata.version(name)))
+        except importlib.metadata.PackageNotFoundError:
+            rows.append((name, "not installed"))
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as stream:
+            for line in stream:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    rows += [
+        ("machine", f"{platform.system()} {platform.release()} {platform.machine()}"),
+        ("cpu", f"{cpu}, {os.cpu_count()} logical cores"),
+        ("report written", _dt.datetime.now().isoformat(timespec="seconds")),
+    ]
+    return pd.DataFrame(rows, columns=["item", "value"])
+
+
+def _fmt(table: pd.DataFrame) -> pd.DataFrame:
+    out = table.copy()
+    for column in out.columns:
+        if out[column].dtype.kind == "f":
+            out[column] = out[column].map(lambda v: "" if not np.isfinite(v) else f"{v:.4g}")
+    return out
+
+
+def write_html(sections: list[Section], title: str, path: str | Path) -> None:
+    """Write the sections as one self-contained HTML page (PNG figures inlined as base64)."""
+    parts = [
+        "<!DOCTYPE html><html><head><meta charset='utf-8'>",
+        f"<title>{html.escape(title)}</title><style>",
+        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}",
+        "table{border-collapse:collapse;font-size:12px;margin:0.5em 0 1.5em}",
+        "td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}",
+        "th{background:#eee}.missing{background:#fff3cd;padding:0.6em;border:1px solid #e0c36a}",
+        "figure{margin:1em 0}figcaption{font-size:13px;color:#333}img{max-width:100%}",
+        "</style></head><body>",
+        f"<h1>{html.escape(title)}</h1>",
+    ]
+    for section in sections:
+        parts.append(f"<h2>{html.escape(section.title)}</h2>")
+        for paragraph in section.paragraphs:
+            css = " class='missing'" if paragraph.startswith("MISSING:") else ""
+            parts.append(f"<p{css}>{html.escape(paragraph)}</p>")
+        for name, table in section.tables:
+            parts.append(f"<h3>{html.escape(name)}</h3>")
+            parts.append(_fmt(table).to_html(index=False, border=0, na_rep=""))
+        for png, caption in section.figures:
+            data = base64.b64encode(Path(png).read_bytes()).decode("ascii")
+            parts.append(
+                f"<figure><img src='data:image/png;base64,{data}' alt='{html.escape(caption)}'>"
+                f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+            )
+    parts.append("</body></html>")
+    Path(path).write_text("\n".join(parts), encoding="utf-8")
+
+
+_PAGE = (8.27, 11.69)  # A4 portrait, inches
+_LINES_PER_PAGE = 80
+
+
+def _text_pages(lines: list[str]):
+    for start in range(0, max(len(lines), 1), _LINES_PER_PAGE):
+        fig = plt.figure(figsize=_PAGE)
+        fig.text(
+            0.04,
+            0.97,
+            "\n".join(lines[start : start + _LINES_PER_PAGE]),
+            family="monospace",
+            fontsize=5.6,
+            va="top",
+        )
+        yield fig
+
+
+def write_pdf(sections: list[Section], title: str, path: str | Path) -> None:
+    """Write the same sections as a PDF: monospaced text/table pages, then each figure."""
+    with PdfPages(path) as pdf:
+        for number, section in enumerate(sections):
+            lines = [title, "=" * len(title), ""] if number == 0 else []
+            lines += [section.title, "-" * len(section.title), ""]
+            for paragraph in section.paragraphs:
+                lines += textwrap.wrap(paragraph, 150) + [""]
+            for name, table in section.tables:
+                lines += [name, ""]
+                text = _fmt(table).to_string(index=False, max_colwidth=60)
+                for line in text.splitlines():
+                    lines += textwrap.wrap(line, 170, subsequent_indent="    ") or [""]
+                lines.append("")
+            for fig in _text_pages(lines):
+                pdf.savefig(fig)
+                plt.close(fig)
+            for png, caption in section.figures:
+                image = plt.imread(png)
+                fig = plt.figure(figsize=_PAGE)
+                height, width = image.shape[:2]
+                box_w = 0.92
+                box_h = min(0.8, box_w * height / width * _PAGE[0] / _PAGE[1])
+                ax = fig.add_axes((0.04, 0.95 - box_h, box_w, box_h))
+                ax.imshow(image)
+                ax.axis("off")
+                fig.text(
+                    0.04,
+                    0.93 - box_h,
+                    "\n".join(textwrap.wrap(caption, 130)),
+                    fontsize=7,
+                    va="top",
+                )
+                pdf.savefig(fig)
+                plt.close(fig)
+        info = pdf.infodict()
+        info["Title"] = title
+
+
+def _scene_periods(scene_name: str) -> float | None:
+    from solver.scene import load_scene
+
+    scene = load_scene(scene_name)
+    if scene["motion"]["kind"] != "sway":
+        return None
+    return scene["time"]["end"] / scene["motion"]["period"]
+
+
+def build_sections(
+    tables: dict[str, pd.DataFrame],
+    figures: dict[str, str],
+    variant: dict,
+    study_name: str,
+    sha: str,
+    regression_text: str,
+) -> list[Section]:
+    """The report's sections from the study tables (``runs``, ``convergence``,
+    ``work_precision``, ``stability``, ``peaks``, ``regression``), the figure PNGs by stem,
+    and the study variant's configuration."""
+    from solver.analysis.experiments import find_measured_series
+
+    runs = tables["runs"]
+    cases = variant["cases"]
+    summary = Section("Summary, and what is missing")
+    summary.paragraphs.append(
+        f"Study variant '{study_name}': {variant['description'].strip()} Methods: "
+        f"{', '.join(variant['methods'])}; {len(runs)} solver runs "
+        f"({variant['threads']} numba thread(s) each)."
+    )
+    sloshing = [name for name, spec in cases.items() if spec["kind"] == "sloshing"]
+    absent = [name for name in sloshing if find_measured_series(name, "P1") is None]
+    if absent:
+        summary.paragraphs.append(
+            "MISSING: no measured experimental series is available. data/experiments/ holds no "
+            "measured P1 pressure series of the Hu-Kashiwagi-Kishev (2004) experiment for "
+            f"{', '.join(absent)}, so Fig. 6 and 7 show the simulations only and no sloshing "
+            "error against measurement is computed; the sloshing convergence uses Richardson "
+            "extrapolation or the finest run as its reference instead."
+        )
+    for name in sloshing:
+        spec = cases[name]
+        full = _scene_periods(spec["scene"])
+        if full and spec.get("periods", full) < full - 1e-9:
+            summary.paragraphs.append(
+                f"MISSING: {name} runs {spec['periods']:g} forcing periods (3 of them the "
+                f"ramp), not the scene's {full:g}, at l0 = "
+                f"{', '.join(f'{v:g}' for v in spec['spacings_mm'])} mm: the study's time "
+                "budget does not allow more on this machine (the 'full' variant runs 18 "
+                "periods at 5, 2.5 and 1.25 mm)."
+            )
+        if min(spec["spacings_mm"]) > 2.5:
+            summary.paragraphs.append(
+                f"MISSING: {name} is not run at the paper's l0 = 2.5 mm in this variant "
+                f"(finest: {min(spec['spacings_mm']):g} mm)."
+            )
+    bad = runs[~runs["stable"].astype(bool)]
+    for method, group in bad.groupby("method"):
+        lines = "; ".join(
+            f"{r.case} l0={r.l0_mm:g} mm at t={r.failure_time_s:.4g} s ({r.failure_reason})"
+            for r in group.itertuples()
+        )
+        summary.paragraphs.append(
+            f"{len(group)} of {int((runs['method'] == method).sum())} '{method}' runs went "
+            f"unstable (they are kept as data, stopped by the solver's guards): {lines}."
+        )
+    if not len(bad):
+        summary.paragraphs.append("Every run completed.")
+
+    perf = Section("Runs and performance")
+    perf.paragraphs.append(
+        "One row per solver run. wall_time_s is the solver's own time loop (netCDF attribute),"
+        " job_s the whole job from Snakemake's benchmark TSV (start-up, JIT cache load, "
+        "writing); particle-steps/s counts the particles in the pressure equation per step."
+    )
+    perf.tables.append(
+        (
+            "Runs",
+            runs[
+                [
+                    "case",
+                    "method",
+                    "l0_mm",
+                    "status",
+                    "simulated_s",
+                    "end_time_s",
+                    "particles",
+                    "steps",
+                    "wall_time_s",
+                    "job_wall_s",
+                    "particle_steps_per_s",
+                    "max_rss_mb",
+                ]
+            ],
+        )
+    )
+    perf.paragraphs.append(
+        f"Total solver job time of the study: {runs['job_wall_s'].sum():.0f} s (summed over "
+        "jobs; the wall time of a -j2 run is about half of it when two jobs fit the cores)."
+    )
+
+    dam = Section("Dam break")
+    for stem, caption in (
+        (
+            "fig1_dambreak",
+            "Fig. 1 style: free-surface shapes of the finest runs at the Martin & "
+            "Moyce times, and the surge front Z(T) and residual column H(tau) of every run against "
+            "Martin & Moyce (1952), Tables 2 and 6.",
+        ),
+        (
+            "fig3_dambreak_pressure",
+            "Fig. 3 style: P1 pressure history at the finest spacing, "
+            "original MPS against the present (sub-flow) method.",
+        ),
+    ):
+        if stem in figures:
+            dam.figures.append((figures[stem], caption))
+    impact_cols = [c for c in runs.columns if c.startswith("metric.")]
+    dam_runs = runs[runs["kind"].isin(["dambreak", "lobovsky"]) & runs["case"].isin(cases)]
+    if len(dam_runs):
+        keep = ["case", "method", "l0_mm", "status"] + [
+            c for c in impact_cols if dam_runs[c].notna().any()
+        ]
+        dam.tables.append(("Dam-break metrics", dam_runs[keep]))
+
+    slosh = Section("Sloshing")
+    slosh.paragraphs.append(
+        "Hu-Kashiwagi-Kishev tank (0.6 m x 0.3 m, 0.06 m water, sway amplitude 0.06 m). Peaks "
+        "per complete period after the 3-period ramp by the fixed rule of "
+        "solver.analysis.peaks (prominence and noise floor, not tuned per case). The paper finds"
+        " two characteristic peaks per period at T = 1.3 s with a nearly constant interval, and"
+        " a sharp primary plus a secondary peak at T = 1.7 s; the table shows what our runs give."
+    )
+    for stem, caption in (
+        (
+            "fig5_sloshing_T1.3_snapshots",
+            "Fig. 5 style: particles over one period after the "
+            "ramp at T = 1.3 s, coloured by pressure (finest spacing).",
+        ),
+        (
+            "fig6_sloshing_T1.3_pressure",
+            "Fig. 6 style: P1 pressure at T = 1.3 s, original vs "
+            "present, finest spacing (no measured series available to overlay).",
+        ),
+        (
+            "fig7_sloshing_T1.7_pressure",
+            "Fig. 7 style: P1 pressure at T = 1.7 s, original vs "
+            "present, finest spacing (no measured series available to overlay).",
+        ),
+    ):
+        if stem in figures:
+            slosh.figures.append((figures[stem], caption))
+    peaks = tables["peaks"]
+    if len(peaks):
+        slosh.tables.append(("Peaks per period (all sloshing runs)", peaks))
+
+    conv = Section("Convergence")
+    conv.paragraphs.append(
+        "Observed order of convergence per case, method and metric. 'reference' says what the "
+        "order is measured against: a measurement (Martin & Moyce) or theory (hydrostatics) "
+        "where one exists, fitted over all spacings; otherwise generalised Richardson "
+        "extrapolation of the three finest runs (no order when the sequence is not monotone)."
+    )
+    conv.tables.append(("Observed order", tables["convergence"]))
+    if "convergence" in figures:
+        conv.figures.append((figures["convergence"], "Metrics against spacing."))
+    if "work_precision" in figures:
+        conv.figures.append(
+            (
+                figures["work_precision"],
+                "Error against run time (job wall time from the "
+                "benchmark TSV), one point per method and spacing; the error definition is in each"
+                " panel's title.",
+            )
+        )
+    conv.tables.append(("Error against run time", tables["work_precision"]))
+
+    stab = Section("Stability")
+    stab.paragraphs.append(
+        "Stiff and extreme runs at a cheap spacing: Courant sweep (dam break), long rest "
+        "(hydrostatic), doubled sway amplitude, forcing at the linear resonance period T_1, a "
+        "deep fill (0.24 m) forced at its T_1 so that it slams the roof; plus the finest run of "
+        "every convergence case ('finest spacing'). energy_drift = (E_end - E_0) / E_0 (forced "
+        "runs gain energy by design); level_drift is the volume drift of the flat-surface rest "
+        "run; pressure_noise is the project's measure (RMS about a 5 ms moving average over the"
+        " peak)."
+    )
+    stab.tables.append(("Stability runs", tables["stability"]))
+    if "stability" in figures:
+        stab.figures.append((figures["stability"], "Courant sweep outcome and energy histories."))
+
+    reg = Section("Peak-timing regression")
+    reg.paragraphs.append(regression_text)
+    regression = tables["regression"]
+    if len(regression):
+        moved = regression[regression["moved"].astype(bool)]
+        reg.tables.append(("Moved beyond tolerance", moved if len(moved) else regression.head(0)))
+
+    prov = Section("Provenance")
+    prov.tables.append(("Versions and machine", provenance(sha)))
+    return [summary, perf, dam, slosh, conv, stab, reg, prov]

@@ -1,0 +1,128 @@
+# Configuration, validation and the list of runs of the chosen study variant.
+import json
+import math
+
+from snakemake.exceptions import WorkflowError
+from snakemake.utils import validate
+
+from solver.analysis.study import spacing_label
+
+
+configfile: "workflow/config/config.yaml"
+
+
+def _validate_config():
+    """Validate against the JSON schema; a bad config stops with one line."""
+    try:
+        validate(config, "../config/config.schema.yaml")
+    except WorkflowError as error:
+        first = next((ln for ln in str(error).splitlines() if "ValidationError" in ln), None)
+        message = first.split("ValidationError:", 1)[1].strip() if first else str(error)
+        raise WorkflowError(f"config error: {message}") from None
+    if config["study"] not in config["variants"]:
+        raise WorkflowError(
+            f"config error: study={config['study']!r} is not one of "
+            f"{sorted(config['variants'])} (workflow/config/config.yaml)"
+        )
+
+
+_validate_config()
+STUDY = config["study"]
+VARIANT = config["variants"][STUDY]
+METHODS = VARIANT["methods"]
+THREADS = VARIANT["threads"]
+CASES = VARIANT["cases"]
+
+
+def _expand_stability(tests):
+    """Stability tests as runnable cases: a `sweep` gives one case per value."""
+    cases = {}
+    for test, spec in tests.items():
+        if "sweep" in spec:
+            base = {k: v for k, v in spec.items() if k != "sweep"}
+            for value in spec["sweep"]["values"]:
+                case = dict(base)
+                case["set"] = list(base.get("set", [])) + [f"{spec['sweep']['key']}={value:g}"]
+                case["test"] = test
+                case["sweep_value"] = value
+                cases[f"stability_{test}_{value:g}"] = case
+        else:
+            cases[f"stability_{test}"] = {**spec, "test": test}
+    return cases
+
+
+STABILITY = _expand_stability(VARIANT["stability"])
+ALL_CASES = {**CASES, **STABILITY}
+
+
+def run_dir(case, method, l0_mm):
+    return f"results/{case}/{method}/l0_{spacing_label(l0_mm)}"
+
+
+def runs(cases=None, kinds=None):
+    """(case, method, l0 label) of every run of the given cases (default: all)."""
+    out = []
+    for name, spec in (cases or ALL_CASES).items():
+        if kinds and spec["kind"] not in kinds:
+            continue
+        for method in METHODS:
+            for l0 in spec["spacings_mm"]:
+                out.append((name, method, spacing_label(l0)))
+    return out
+
+
+def run_files(filename, cases=None, kinds=None):
+    return [f"{run_dir(c, m, l)}/{filename}" for c, m, l in runs(cases, kinds)]
+
+
+def case_of(wildcards):
+    return ALL_CASES[wildcards.case]
+
+
+def finest(case):
+    return spacing_label(min(CASES[case]["spacings_mm"]))
+
+
+def case_runs(case, filename, spacing=None):
+    labels = [spacing] if spacing else [spacing_label(s) for s in CASES[case]["spacings_mm"]]
+    return [f"{run_dir(case, m, label)}/{filename}" for m in METHODS for label in labels]
+
+
+def figure_outputs(stem, caption, category):
+    return {
+        "png": report(f"reports/figures/{stem}.png", caption=caption, category=category),
+        "pdf": f"reports/figures/{stem}.pdf",
+        "csv": f"reports/figures/{stem}.csv",
+    }
+
+
+def _estimated_particle_steps(case, l0_mm):
+    """Rough cost model for `resources`: particles x steps from the scene geometry."""
+    from solver.analysis.study import build_scene
+
+    scene = build_scene(case, "original", float(l0_mm))
+    l0 = scene["resolution"]["l0"]
+    tank = scene["tank"]
+    particles = (tank["length"] / l0 + 8) * (tank["height"] / l0 + 8) * 0.6
+    depth = max(b["y1"] for b in scene["fluid"]["blocks"])
+    dt = scene["time"]["cfl"] * l0 / math.sqrt(2 * scene["gravity"] * depth)
+    return particles, scene["time"]["end"] / dt
+
+
+def runtime_minutes(wildcards, threads):
+    """Generous runtime (min) from 2e5 particle-steps/s per thread, x3 for safety."""
+    particles, steps = _estimated_particle_steps(case_of(wildcards), float(wildcards.l0))
+    rate = 2.0e5 * threads
+    return max(5, int(math.ceil(3 * particles * steps / rate / 60)))
+
+
+def mem_mb(wildcards):
+    """Memory (MB): the Python process plus ~2 kB per particle and the output samples."""
+    particles, _ = _estimated_particle_steps(case_of(wildcards), float(wildcards.l0))
+    return int(600 + particles * 2e-3 * 4)
+
+
+wildcard_constraints:
+    case="[A-Za-z0-9_.]+",
+    method="original|subflow",
+    l0=r"[0-9.]+",

@@ -1,0 +1,120 @@
+# Figures: PNG and PDF, each with the CSV it was drawn from, under reports/figures/.
+
+
+FIGURES = [
+    "fig1_dambreak",
+    "fig3_dambreak_pressure",
+    "fig5_sloshing_T1.3_snapshots",
+    "fig6_sloshing_T1.3_pressure",
+    "fig7_sloshing_T1.7_pressure",
+    "convergence",
+    "work_precision",
+    "stability",
+]
+
+
+rule fig1_dambreak:
+    input:
+        runs=case_runs("dambreak", "run.nc"),
+        particles=case_runs("dambreak", "particles.nc", finest("dambreak")),
+    output:
+        **figure_outputs("fig1_dambreak", "../report/fig1.rst", "Dam break"),
+    log:
+        "reports/logs/fig1_dambreak.log",
+    script:
+        "../scripts/fig1_dambreak.py"
+
+
+rule fig3_dambreak_pressure:
+    input:
+        runs=case_runs("dambreak", "run.nc", finest("dambreak")),
+    output:
+        **figure_outputs("fig3_dambreak_pressure", "../report/fig3.rst", "Dam break"),
+    params:
+        probe=CASES["dambreak"]["probe"],
+        title="Dam break: P1 pressure, original vs present (Fig. 3 style)",
+        window=None,
+        measured_case=None,
+    log:
+        "reports/logs/fig3_dambreak_pressure.log",
+    script:
+        "../scripts/pressure_history.py"
+
+
+rule fig5_snapshots:
+    input:
+        particles=case_runs("sloshing_T1.3", "particles.nc", finest("sloshing_T1.3")),
+    output:
+        **figure_outputs("fig5_sloshing_T1.3_snapshots", "../report/fig5.rst", "Sloshing"),
+    params:
+        title="Sloshing T = 1.3 s: particles over one period after the ramp (Fig. 5 style)",
+    log:
+        "reports/logs/fig5_snapshots.log",
+    script:
+        "../scripts/fig5_snapshots.py"
+
+
+rule fig6_sloshing_T13:
+    input:
+        runs=case_runs("sloshing_T1.3", "run.nc", finest("sloshing_T1.3")),
+    output:
+        **figure_outputs("fig6_sloshing_T1.3_pressure", "../report/fig6.rst", "Sloshing"),
+    params:
+        probe=CASES["sloshing_T1.3"]["probe"],
+        title="Sloshing T = 1.3 s: P1 pressure, original vs present (Fig. 6 style)",
+        window=None,
+        measured_case="sloshing_T1.3",
+    log:
+        "reports/logs/fig6_sloshing_T13.log",
+    script:
+        "../scripts/pressure_history.py"
+
+
+rule fig7_sloshing_T17:
+    input:
+        runs=case_runs("sloshing_T1.7", "run.nc", finest("sloshing_T1.7")),
+    output:
+        **figure_outputs("fig7_sloshing_T1.7_pressure", "../report/fig7.rst", "Sloshing"),
+    params:
+        probe=CASES["sloshing_T1.7"]["probe"],
+        title="Sloshing T = 1.7 s: P1 pressure, original vs present (Fig. 7 style)",
+        window=None,
+        measured_case="sloshing_T1.7",
+    log:
+        "reports/logs/fig7_sloshing_T17.log",
+    script:
+        "../scripts/pressure_history.py"
+
+
+rule convergence_figure:
+    input:
+        metrics="reports/data/metrics.csv",
+    output:
+        **figure_outputs("convergence", "../report/convergence.rst", "Convergence"),
+    log:
+        "reports/logs/convergence_figure.log",
+    script:
+        "../scripts/convergence_figure.py"
+
+
+rule work_precision_figure:
+    input:
+        points="reports/data/work_precision.csv",
+    output:
+        **figure_outputs("work_precision", "../report/work_precision.rst", "Convergence"),
+    log:
+        "reports/logs/work_precision_figure.log",
+    script:
+        "../scripts/work_precision_figure.py"
+
+
+rule stability_figure:
+    input:
+        table="reports/data/stability.csv",
+        runs=run_files("run.nc", STABILITY),
+    output:
+        **figure_outputs("stability", "../report/stability.rst", "Stability"),
+    log:
+        "reports/logs/stability_figure.log",
+    script:
+        "../scripts/stability_figure.py"

@@ -1,0 +1,22 @@
+# Reports: reports/study.html (self-contained) and reports/study.pdf with the same content.
+
+
+rule study_report:
+    input:
+        runs="reports/data/runs.csv",
+        convergence="reports/data/convergence.csv",
+        work_precision="reports/data/work_precision.csv",
+        stability="reports/data/stability.csv",
+        peaks="reports/data/peaks.csv",
+        regression="reports/data/peak_regression.csv",
+        figures=expand("reports/figures/{stem}.png", stem=FIGURES),
+    output:
+        html=report("reports/study.html", caption="../report/study.rst", category="Report"),
+        pdf="reports/study.pdf",
+    params:
+        variant=VARIANT,
+        study=STUDY,
+    log:
+        "reports/logs/study_report.log",
+    script:
+        "../scripts/study_report.py"

@@ -1,0 +1,13 @@
+"""Probe pressure history, original vs present (Fig. 3, 6, 7 style) from the run files."""
+
+from solver.analysis import plots
+
+sm = snakemake  # noqa: F821
+plots.pressure_history(
+    sm.input.runs,
+    sm.params.probe,
+    sm.output.png.removesuffix(".png"),
+    sm.params.title,
+    t_window=sm.params.window,
+    measured_case=sm.params.measured_case,
+)
