@@ -43,8 +43,27 @@ def _open(path):
 
 
 def _status_note(ds) -> str:
+    """`` [unstable at t=... s]`` for a run that did not complete (the reason is in the tables)."""
     status = ds.attrs.get("status", "?")
-    return "" if status == "completed" else f" [{status}]"
+    if status == "completed":
+        return ""
+    when = study.parse_status(status)["failure_time_s"]
+    return f" [unstable at t={when:.3g} s]" if np.isfinite(when) else f" [{status[:40]}]"
+
+
+def _robust_ylim(runs, probe):
+    """y-limits: the full range of the completed runs (an unstable run's blow-up would flatten
+    everything else); with no completed run, up to the 99th percentile of all samples."""
+    done = [ds for ds in runs if ds.attrs.get("status") == "completed"]
+    series = [study._probe_series(ds, probe)[1] for ds in (done or runs)]
+    values = np.concatenate(series) if series else np.zeros(0)
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return None
+    top = float(values.max()) if done else float(np.percentile(values, 99.0))
+    bottom = min(0.0, float(values.min()) if done else float(np.percentile(values, 1.0)))
+    span = max(top - bottom, 1.0)
+    return bottom - 0.05 * span, top + 0.1 * span
 
 
 def _label(ds) -> str:
@@ -155,7 +174,7 @@ def fig1_dambreak(run_files, particle_files, stem) -> None:
         )
     ax_front.set(xlabel="T = t sqrt(2g/a)", ylabel="Z = x/a", xlim=(0, 4), ylim=(1, 4.2))
     ax_col.set(xlabel="tau = t sqrt(g/a)", ylabel="H = h/(n^2 a)", xlim=(0, 3), ylim=(0, 1.05))
-    ax_front.legend(fontsize=6)
+    ax_front.legend(fontsize=5, loc="lower right")
     ax_front.set_title("surge front", fontsize=8)
     ax_col.set_title("residual column", fontsize=8)
     fig.suptitle(
@@ -235,6 +254,23 @@ def pressure_history(run_files, probe, stem, title, t_window=None, measured_case
             fontsize=7,
             bbox={"facecolor": "white", "alpha": 0.8, "lw": 0},
         )
+    limits = _robust_ylim(runs, probe)
+    if limits is not None:
+        ax.set_ylim(*limits)
+        off = [
+            f"{_label(ds)}: max {np.nanmax(study._probe_series(ds, probe)[1]):.3g} Pa"
+            for ds in runs
+            if np.nanmax(study._probe_series(ds, probe)[1], initial=0.0) > limits[1]
+        ]
+        if off:
+            ax.text(
+                0.01,
+                0.03,
+                "off scale (blow-up before the stop): " + "; ".join(off),
+                transform=ax.transAxes,
+                fontsize=6,
+                va="bottom",
+            )
     ax.set(xlabel="time (s)", ylabel=f"pressure at {probe} (Pa)", title=title)
     ax.legend(fontsize=7, loc="upper right")
     save(fig, stem, pd.concat(rows, ignore_index=True) if rows else pd.DataFrame())

@@ -330,8 +330,9 @@ def stability_metrics(ds, case: dict[str, Any]) -> dict[str, float]:
       change of the mean gauge water level over the run relative to the initial depth, the
       volume drift (the number of particles is constant, the volume they fill is not).
     * ``final_max_speed`` (m/s): the largest particle speed at the end, spurious motion at rest.
-    * ``pressure_noise``: :func:`peaks.pressure_noise` of the probe over the run after its
-      first 10 %.
+    * ``pressure_noise``: :func:`peaks.pressure_noise` of the probe from 10 % of the record
+      to its end (to 90 % of it for an unstable run, whose last samples are the blow-up), with
+      a window of 5 ms or 5 samples, whichever is longer.
     """
     t = ds["time"].values.astype(float)
     energy = (ds["kinetic_energy"] + ds["potential_energy"]).values.astype(float)
@@ -355,8 +356,14 @@ def stability_metrics(ds, case: dict[str, Any]) -> dict[str, float]:
             out["level_drift"] = float((level[ok][-1] - level[ok][0]) / level[ok][0])
     tp, p = _probe_series(ds, case["probe"])
     if tp.size > 20:
+        # over the first 90 % of an unstable run (its last samples are the blow-up) and with a
+        # window of at least 5 samples (coarsely sampled runs)
+        t1 = tp[-1] if ds.attrs["status"] == "completed" else 0.9 * tp[-1]
+        window = max(0.005, 5.0 * float(np.median(np.diff(tp))))
         try:
-            out["pressure_noise"] = peak_analysis.pressure_noise(tp, p, t0=0.1 * tp[-1])
+            out["pressure_noise"] = peak_analysis.pressure_noise(
+                tp, p, window=window, t0=0.1 * tp[-1], t1=t1
+            )
         except ValueError:
             pass
     return out
