@@ -244,16 +244,8 @@ def pressure_history(run_files, probe, stem, title, t_window=None, measured_case
                 )
             )
             note = "Measured series aligned by cross-correlation (its time origin is not stated)."
-    if note:
-        ax.text(
-            0.01,
-            0.97,
-            note,
-            transform=ax.transAxes,
-            va="top",
-            fontsize=7,
-            bbox={"facecolor": "white", "alpha": 0.8, "lw": 0},
-        )
+    if note:  # under the axes, where no curve or legend can hide it
+        fig.text(0.01, -0.02, note, va="top", fontsize=8)
     limits = _robust_ylim(runs, probe)
     if limits is not None:
         ax.set_ylim(*limits)
