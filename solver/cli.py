@@ -1,8 +1,16 @@
 """Command line: ``python -m solver run SCENE --out RUN.nc`` and ``python -m solver bench``.
 
 Exit codes: 0 completed, 2 bad input (one line on stderr naming the key, the value and what is
-allowed; no output file), 3 the run went unstable (everything computed up to then is written,
-``status`` says why and when).
+allowed; no output file; a scene that would not fit the memory limit counts as bad input), 3 the
+run went unstable (everything computed up to then is written, ``status`` says why and when),
+4 the output could not be written (unwritable folder, disk full: one line on stderr, no partial
+file left behind).
+
+Checkpoints: ``run`` pickles its whole state every ``--checkpoint-interval`` seconds of wall time
+(default 60; 0 = never) to ``--checkpoint`` (default ``OUT.checkpoint``), atomically (temporary
+file and rename).  ``--resume`` continues from that file when it exists (and starts afresh when
+it does not); the result is bit for bit the one of an uninterrupted run with the same number of
+threads.  The checkpoint is removed once the outputs are written.
 """
 
 import argparse
@@ -11,6 +19,7 @@ import sys
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_UNSTABLE = 3
+EXIT_OUTPUT = 4
 
 
 class _Parser(argparse.ArgumentParser):
@@ -32,9 +41,24 @@ def _progress(t, t_end, steps, elapsed):
     )
 
 
+def _check_writable(path):
+    """Create the folder of ``path`` and a scratch file in it: fail before the run, not after."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    folder = Path(path).parent
+    folder.mkdir(parents=True, exist_ok=True)
+    fd, scratch = tempfile.mkstemp(prefix=".write-test.", dir=folder)
+    os.close(fd)
+    os.unlink(scratch)
+
+
 def _run(args):
-    from solver.output import split_snapshots, write_netcdf
-    from solver.scene import load_scene
+    from pathlib import Path
+
+    from solver.output import read_checkpoint, split_snapshots, write_checkpoint, write_netcdf
+    from solver.scene import load_scene, scene_json
     from solver.schema import ConfigError
 
     try:
@@ -42,21 +66,65 @@ def _run(args):
     except ConfigError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if args.checkpoint_interval < 0 or args.checkpoint_interval != args.checkpoint_interval:
+        print(
+            f"error: --checkpoint-interval = {args.checkpoint_interval} is not allowed: "
+            "seconds >= 0 (0 = no checkpoints)",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
+    checkpoint = Path(args.checkpoint or f"{args.out}.checkpoint")
+    for target in [args.out, args.particles, checkpoint]:
+        if target is None:
+            continue
+        try:
+            _check_writable(target)
+        except OSError as error:
+            print(f"error: cannot write {target}: {error}", file=sys.stderr)
+            return EXIT_OUTPUT
     if args.threads:
         import numba
 
         numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
-    from solver.simulation import run
+    from solver.simulation import Simulation
 
-    ds = run(scene, progress=None if args.quiet else _progress)
+    if args.resume and checkpoint.exists():
+        sim = read_checkpoint(checkpoint)
+        if scene_json(sim.scene) != scene_json(scene):
+            print(
+                f"error: --resume: {checkpoint} holds a run of a different scene (name "
+                f"{sim.scene['name']!r}); remove it or run without --resume",
+                file=sys.stderr,
+            )
+            return EXIT_BAD_INPUT
+    else:
+        limit = None if args.memory_limit is None else args.memory_limit * 2**20
+        try:
+            sim = Simulation(scene, memory_limit=limit)
+        except ConfigError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    recorder = sim.run(
+        progress=None if args.quiet else _progress,
+        checkpoint=(lambda state: write_checkpoint(state, checkpoint))
+        if args.checkpoint_interval > 0
+        else None,
+        checkpoint_interval=args.checkpoint_interval,
+    )
+    ds = recorder.to_dataset()
     if not args.quiet:
         print(file=sys.stderr)
     series, snapshots = split_snapshots(ds)
-    if snapshots is not None and args.particles:
-        write_netcdf(snapshots, args.particles)
-        write_netcdf(series, args.out)
-    else:
-        write_netcdf(ds, args.out)
+    try:
+        if snapshots is not None and args.particles:
+            write_netcdf(snapshots, args.particles)
+            write_netcdf(series, args.out)
+        else:
+            write_netcdf(ds, args.out)
+    except OSError as error:
+        print(f"error: cannot write the output: {error}", file=sys.stderr)
+        return EXIT_OUTPUT
+    checkpoint.unlink(missing_ok=True)
     status = ds.attrs["status"]
     if not args.quiet or status != "completed":
         print(
@@ -85,6 +153,21 @@ def main(argv=None):
     )
     run.add_argument("--threads", type=int, help="numba threads (default: all)")
     run.add_argument("--quiet", action="store_true", help="no progress line")
+    run.add_argument("--checkpoint", help="checkpoint file (default: OUT.checkpoint)")
+    run.add_argument(
+        "--checkpoint-interval",
+        type=float,
+        default=60.0,
+        metavar="SECONDS",
+        help="wall time between checkpoints (default 60; 0 = none)",
+    )
+    run.add_argument("--resume", action="store_true", help="continue from the checkpoint")
+    run.add_argument(
+        "--memory-limit",
+        type=float,
+        metavar="MIB",
+        help="refuse scenes estimated to need more (default: the memory the machine has free)",
+    )
     run.set_defaults(func=_run)
     bench = sub.add_parser("bench", help="particle-steps per second and time breakdown")
     bench.add_argument("--json", action="store_true", help="one JSON record per line")

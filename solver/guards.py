@@ -9,12 +9,51 @@ OK = 0
 NOT_FINITE = 1
 LEFT_TANK = 2
 TOO_FAST = 3
+SUBFLOW_TOO_FAST = 4
+SUBFLOW_PRESSURE = 5
 
 REASONS = {
     NOT_FINITE: "non-finite position, velocity or pressure",
     LEFT_TANK: "a particle left the tank",
     TOO_FAST: "a particle exceeded the speed bound",
+    SUBFLOW_TOO_FAST: "the sub-flow velocity exceeded the speed bound",
+    SUBFLOW_PRESSURE: "the sub-flow pressure exceeded the pressure bound",
 }
+
+
+def pressure_bound(density, max_speed, gravity, height):
+    """Largest credible pressure (Pa): 100 times ``rho (v_max^2 + g H)``.
+
+    ``v_max`` is the speed bound of the run and ``H`` the tank height: a stagnation pressure at
+    the speed bound plus the hydrostatic head of a full tank, with a factor 100 for impact
+    peaks.  Only a blow-up gets there.
+    """
+    return 100.0 * density * (max_speed**2 + abs(gravity) * height)
+
+
+@numba.njit(cache=True)
+def check_subflow(velocity_ale, pressure_ale, kind, max_speed, max_pressure):
+    """The sub-flow field's own blow-up check: ``(code, particle index)``; (OK, -1) if none.
+
+    Non-finite values, a fluid ``|u_ALE|`` above ``max_speed`` or ``|P_ALE|`` above
+    ``max_pressure`` (:func:`pressure_bound`).
+    """
+    vmax2 = max_speed * max_speed
+    for i in range(kind.shape[0]):
+        p = pressure_ale[i]
+        if not np.isfinite(p):
+            return NOT_FINITE, i
+        if abs(p) > max_pressure:
+            return SUBFLOW_PRESSURE, i
+        if kind[i] != FLUID:
+            continue
+        u = velocity_ale[i, 0]
+        v = velocity_ale[i, 1]
+        if not (np.isfinite(u) and np.isfinite(v)):
+            return NOT_FINITE, i
+        if u * u + v * v > vmax2:
+            return SUBFLOW_TOO_FAST, i
+    return OK, -1
 
 
 @numba.njit(cache=True)

@@ -225,3 +225,33 @@ def write_netcdf(ds, path):
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def write_checkpoint(state, path):
+    """Pickle ``state`` (a :class:`solver.simulation.Simulation`) to ``path`` atomically.
+
+    The temporary file sits in the same folder and is renamed into place, so a run killed while
+    writing keeps the previous checkpoint intact.
+    """
+    import pickle
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as stream:
+            pickle.dump(state, stream, protocol=pickle.HIGHEST_PROTOCOL)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_checkpoint(path):
+    """The state pickled by :func:`write_checkpoint` (only read checkpoints you wrote)."""
+    import pickle
+
+    with open(path, "rb") as stream:
+        return pickle.load(stream)

@@ -13,12 +13,14 @@ pressure Poisson equation of :mod:`solver.pressure` (eq. 6).  The loop
 """
 
 import time as wallclock
+from types import SimpleNamespace
 
 import numpy as np
 
 from solver import guards, mps, output, pressure, probes, subflow
 from solver.geometry import build_particles, lattice_constants, tank_bounds
 from solver.kinds import DUMMY, FLUID
+from solver.memory import check_memory
 from solver.motion import TankMotion
 from solver.neighbours import cell_sort, max_displacement, neighbour_list
 from solver.operators import DIM, number_density
@@ -52,7 +54,9 @@ def time_step_limits(scene):
 class Simulation:
     """State and loop of one run.  Build with a resolved scene, then call :meth:`run`."""
 
-    def __init__(self, scene):
+    def __init__(self, scene, memory_limit=None):
+        """``memory_limit`` in bytes (None: what the machine has free), see solver.memory."""
+        check_memory(scene, memory_limit)
         self.scene = scene
         self.l0 = l0 = scene["resolution"]["l0"]
         m = scene["mps"]
@@ -71,6 +75,9 @@ class Simulation:
         speed_ref = reference_speed(scene)
         self.speed_cap = scene["time"]["cfl"] * l0 / self.dt_min
         self.max_speed = scene["guards"]["max_speed"] or 2.0 * max(self.speed_cap, speed_ref)
+        self.p_bound = guards.pressure_bound(
+            scene["fluid"]["density"], self.max_speed, scene["gravity"], scene["tank"]["height"]
+        )
         self.bounds = tank_bounds(scene)
 
         position, kind = build_particles(scene)
@@ -442,7 +449,44 @@ class Simulation:
             recorder.record_snapshot(k, pressure_mps=self.pressure[fluid][order])
 
     # -- the loop ----------------------------------------------------------------------------
-    def run(self, progress=None):
+    def _start(self):
+        """Loop state at t = 0: eq. (6) at rest, so that sample 0 is a solved state."""
+        sc = self.scene
+        recorder = output.Recorder(sc, self.n_fluid, subflow=self.subflow)
+        recorder.motion = self.motion
+        self.probe_x, self.probe_y = recorder.probe_x, recorder.probe_y
+        loop = SimpleNamespace(
+            recorder=recorder,
+            timers=dict.fromkeys(output.TIMERS, 0.0),
+            t=0.0,
+            steps=0,
+            iterations_since=0,
+            subflow_iterations_since=0,
+            steps_since=0,
+            limited_since=0,
+            status="completed",
+            vmax=0.0,
+            next_sample=1,
+            next_snapshot=0,
+            wall_time=0.0,  # wall time of the finished segments (a resumed run has several)
+        )
+        self.n_surface = 0
+        self.n_collided = 0
+        dt = self.next_dt(0.0)
+        self.solve_pressure(dt, loop.timers)
+        loop.previous = np.zeros((2 if self.subflow else 1, len(recorder.probe_names)))
+        loop.current = np.zeros_like(loop.previous)
+        self.probe_values(loop.previous)
+        recorder.record_probes(0, loop.previous)
+        self.measure(recorder, 0, dt, 0)
+        eps = 1e-9 * sc["time"]["output_interval"]
+        times = recorder.snapshot_times
+        while loop.next_snapshot < len(times) and times[loop.next_snapshot] <= eps:
+            self.snapshot(recorder, loop.next_snapshot, 0.0)
+            loop.next_snapshot += 1
+        self.loop = loop
+
+    def run(self, progress=None, checkpoint=None, checkpoint_interval=60.0):
         """Run to ``time.end``; returns the :class:`solver.output.Recorder` with everything.
 
         Steps are never shortened to land on an output time: the MPS source term scales with
@@ -450,51 +494,36 @@ class Simulation:
         are evaluated after every step and interpolated linearly onto the output times; gauges and
         diagnostics are taken at the first step end at or after each output time, and a snapshot
         at the first step end at or after its time (the actual time is stored).
+
+        ``checkpoint(sim)`` is called every ``checkpoint_interval`` seconds of wall time, at the
+        end of a step, with this object, whose whole state (particles, neighbour lists, loop
+        state, recorder) is picklable; unpickling it and calling :meth:`run` again continues the
+        run exactly where it stopped (bit for bit with the same thread count; the solver itself
+        writes no file).  A run that already finished returns its recorder unchanged.
         """
+        if getattr(self, "loop", None) is None:
+            self._start()
+        loop = self.loop
+        recorder = loop.recorder
+        timers = loop.timers
         sc = self.scene
         t_end = sc["time"]["end"]
         interval = sc["time"]["output_interval"]
-        recorder = output.Recorder(sc, self.n_fluid, subflow=self.subflow)
-        recorder.motion = self.motion
-        self.probe_x, self.probe_y = recorder.probe_x, recorder.probe_y
-        timers = dict.fromkeys(output.TIMERS, 0.0)
         snapshot_times = recorder.snapshot_times
         eps = 1e-9 * interval
-        # the first pressure field: eq. (6) at rest, so that sample 0 is a solved state
-        t = 0.0
-        dt = self.next_dt(0.0)
-        self.n_surface = 0
-        self.n_collided = 0
-        self.solve_pressure(dt, timers)
-        previous = np.zeros((2 if self.subflow else 1, len(recorder.probe_names)))
-        current = np.zeros_like(previous)
-        self.probe_values(previous)
-        recorder.record_probes(0, previous)
-        self.measure(recorder, 0, dt, 0)
-        next_sample = 1
-        next_snapshot = 0
-        while next_snapshot < len(snapshot_times) and snapshot_times[next_snapshot] <= eps:
-            self.snapshot(recorder, next_snapshot, 0.0)
-            next_snapshot += 1
-        steps = 0
-        iterations_since = 0
-        subflow_iterations_since = 0
-        steps_since = 0
-        limited_since = 0
-        status = "completed"
-        vmax = 0.0
         started = wallclock.perf_counter()
-        last_report = started
+        last_report = last_checkpoint = started
         tolerance = sc["pressure_solver"]["tolerance"]
-        while next_sample < recorder.n_samples:
-            dt = self.next_dt(vmax)
-            iterations, residual, vmax = self.step(t, dt, timers)
-            t_previous, t = t, t + dt
-            steps += 1
-            steps_since += 1
-            iterations_since += iterations
+        while loop.next_sample < recorder.n_samples and loop.status == "completed":
+            dt = self.next_dt(loop.vmax)
+            iterations, residual, loop.vmax = self.step(loop.t, dt, timers)
+            t_previous = loop.t
+            loop.t = t = loop.t + dt
+            loop.steps += 1
+            loop.steps_since += 1
+            loop.iterations_since += iterations
             if self.subflow:
-                subflow_iterations_since += self.subflow_iterations
+                loop.subflow_iterations_since += self.subflow_iterations
                 # a NaN residual must survive the comparison
                 if not self.subflow_residual <= residual:
                     residual = self.subflow_residual
@@ -502,48 +531,71 @@ class Simulation:
                 self.position, self.velocity, self.pressure, self.kind, *self.bounds, self.max_speed
             )
             if code != guards.OK:
-                status = f"unstable: {guards.REASONS[code]} at t={t:.6g}"
+                loop.status = f"unstable: {guards.REASONS[code]} at t={t:.6g}"
                 break
-            if self.subflow and not np.isfinite(self.pressure_ale).all():
-                status = f"unstable: non-finite sub-flow pressure at t={t:.6g}"
-                break
+            if self.subflow:
+                code, _ = guards.check_subflow(
+                    self.velocity_ale, self.pressure_ale, self.kind, self.max_speed, self.p_bound
+                )
+                if code != guards.OK:
+                    loop.status = f"unstable: {guards.REASONS[code]} at t={t:.6g}"
+                    break
             if not residual <= SOLVE_ACCEPT_FACTOR * tolerance:  # NaN fails too
-                status = (
+                loop.status = (
                     f"unstable: pressure solve did not converge (residual {residual:.2e} after "
                     f"{iterations} iterations) at t={t:.6g}"
                 )
                 break
-            if vmax > self.speed_cap:
-                limited_since += guards.limit_speed(self.velocity, self.kind, self.speed_cap)
-                vmax = self.speed_cap
+            if loop.vmax > self.speed_cap:
+                loop.limited_since += guards.limit_speed(self.velocity, self.kind, self.speed_cap)
+                loop.vmax = self.speed_cap
             t0 = wallclock.perf_counter()
+            previous, current = loop.previous, loop.current
             self.probe_values(current)
-            while next_sample < recorder.n_samples and t >= next_sample * interval - eps:
-                weight = (next_sample * interval - t_previous) / dt
-                recorder.record_probes(next_sample, previous + weight * (current - previous))
-                self.measure(recorder, next_sample, dt, iterations_since / steps_since)
+            # averages since the previous sample; several samples may fall in one step when the
+            # output interval is shorter than dt: they share them
+            mean_iterations = loop.iterations_since / loop.steps_since
+            mean_subflow_iterations = loop.subflow_iterations_since / loop.steps_since
+            sampled = False
+            while loop.next_sample < recorder.n_samples and t >= loop.next_sample * interval - eps:
+                k = loop.next_sample
+                weight = (k * interval - t_previous) / dt
+                recorder.record_probes(k, previous + weight * (current - previous))
+                self.measure(recorder, k, dt, mean_iterations)
                 if self.subflow:
-                    recorder.record_diagnostics(
-                        next_sample, subflow_iterations=subflow_iterations_since / steps_since
-                    )
-                recorder.speed_limited[next_sample] = limited_since
-                recorder.steps[next_sample] = steps
-                next_sample += 1
-                iterations_since = steps_since = limited_since = subflow_iterations_since = 0
-            while next_snapshot < len(snapshot_times) and t >= snapshot_times[next_snapshot] - eps:
-                self.snapshot(recorder, next_snapshot, t)
-                next_snapshot += 1
-            previous, current = current, previous
-            timers["output"] += wallclock.perf_counter() - t0
-            if progress is not None and wallclock.perf_counter() - last_report > 1.0:
-                last_report = wallclock.perf_counter()
-                progress(t, t_end, steps, last_report - started)
+                    recorder.record_diagnostics(k, subflow_iterations=mean_subflow_iterations)
+                recorder.speed_limited[k] = loop.limited_since
+                recorder.steps[k] = loop.steps
+                loop.next_sample += 1
+                sampled = True
+            if sampled:
+                loop.iterations_since = loop.steps_since = loop.limited_since = 0
+                loop.subflow_iterations_since = 0
+            while (
+                loop.next_snapshot < len(snapshot_times)
+                and t >= snapshot_times[loop.next_snapshot] - eps
+            ):
+                self.snapshot(recorder, loop.next_snapshot, t)
+                loop.next_snapshot += 1
+            loop.previous, loop.current = current, previous
+            now = wallclock.perf_counter()
+            timers["output"] += now - t0
+            if progress is not None and now - last_report > 1.0:
+                last_report = now
+                progress(t, t_end, loop.steps, loop.wall_time + now - started)
+            if checkpoint is not None and now - last_checkpoint >= checkpoint_interval:
+                segment = now - started
+                loop.wall_time += segment
+                checkpoint(self)
+                loop.wall_time -= segment
+                last_checkpoint = wallclock.perf_counter()
+        loop.wall_time += wallclock.perf_counter() - started
         recorder.finish(
-            samples=next_sample,
-            snapshots=next_snapshot,
-            status=status,
-            steps=steps,
-            wall_time=wallclock.perf_counter() - started,
+            samples=loop.next_sample,
+            snapshots=loop.next_snapshot,
+            status=loop.status,
+            steps=loop.steps,
+            wall_time=loop.wall_time,
             timers=timers,
             rebuilds=self.rebuilds,
             particles=int(self.not_dummy.sum()),
@@ -551,13 +603,15 @@ class Simulation:
         return recorder
 
 
-def run(scene, progress=None):
+def run(scene, progress=None, memory_limit=None):
     """Run a scene (a resolved scene dict, a dict, a YAML path or a built-in name).
 
     Returns an ``xarray.Dataset`` with the probe, gauge and diagnostic time series and, if the scene
     asks for snapshots, the particle snapshots; ``attrs["status"]`` is ``completed`` or
     ``unstable: <reason> at t=<s>``.  No files are read or written beyond loading the scene.
+    ``memory_limit`` (bytes, default: what the machine has free) refuses a scene that would not
+    fit with :class:`solver.memory.MemoryLimitError` before anything large is allocated.
     """
     scene = load_scene(scene)
-    recorder = Simulation(scene).run(progress=progress)
+    recorder = Simulation(scene, memory_limit=memory_limit).run(progress=progress)
     return recorder.to_dataset()
