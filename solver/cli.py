@@ -172,7 +172,11 @@ def main(argv=None):
     bench = sub.add_parser("bench", help="particle-steps per second and time breakdown")
     bench.add_argument("--json", action="store_true", help="one JSON record per line")
     bench.add_argument("--quick", action="store_true", help="fewer, coarser cases")
-    bench.add_argument("--threads", type=int, help="numba threads (default: all)")
+    bench.add_argument("--threads", type=int, help="only this thread count (default: 1 and 2)")
+    bench.add_argument("--repeats", type=int, help="runs per case (default 3, --quick 2)")
+    bench.add_argument(
+        "--solver", choices=["deflated_cg", "jacobi_cg"], help="pressure_solver.method"
+    )
     bench.set_defaults(func=_bench)
     args = parser.parse_args(argv)
     return args.func(args)

@@ -3,8 +3,8 @@ import json
 import math
 
 from snakemake.exceptions import WorkflowError
-from snakemake.utils import validate
 
+from solver.analysis.config_check import StudyConfigError, validate_study_config
 from solver.analysis.study import spacing_label
 
 
@@ -14,16 +14,9 @@ configfile: "workflow/config/config.yaml"
 def _validate_config():
     """Validate against the JSON schema; a bad config stops with one line."""
     try:
-        validate(config, "../config/config.schema.yaml")
-    except WorkflowError as error:
-        first = next((ln for ln in str(error).splitlines() if "ValidationError" in ln), None)
-        message = first.split("ValidationError:", 1)[1].strip() if first else str(error)
-        raise WorkflowError(f"config error: {message}") from None
-    if config["study"] not in config["variants"]:
-        raise WorkflowError(
-            f"config error: study={config['study']!r} is not one of "
-            f"{sorted(config['variants'])} (workflow/config/config.yaml)"
-        )
+        validate_study_config(config)
+    except StudyConfigError as error:
+        raise WorkflowError(str(error)) from None
 
 
 _validate_config()

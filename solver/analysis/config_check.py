@@ -1,0 +1,38 @@
+"""Validation of the study configuration (workflow/config/config.yaml) with one-line errors.
+
+The JSON schema ``workflow/config/config.schema.yaml`` is applied with Snakemake's
+``snakemake.utils.validate`` (which also fills the schema defaults); its multi-line report is cut
+to the one line that names the key, the value and the rule.  The workflow (``common.smk``) and the
+fuzz tests call the same function.
+"""
+
+from pathlib import Path
+
+SCHEMA = Path(__file__).resolve().parents[2] / "workflow" / "config" / "config.schema.yaml"
+
+
+class StudyConfigError(ValueError):
+    """A study configuration the schema rejects; the message is one line."""
+
+
+def validate_study_config(config, schema=SCHEMA):
+    """Validate ``config`` in place; raise :class:`StudyConfigError` with one line if invalid."""
+    from snakemake.exceptions import WorkflowError
+    from snakemake.utils import validate
+
+    try:
+        validate(config, str(schema))
+    except WorkflowError as error:
+        text = str(error)
+        first = next((ln for ln in text.splitlines() if "ValidationError" in ln), None)
+        message = first.split("ValidationError:", 1)[1].strip() if first else text
+        message = " ".join(message.split())
+        raise StudyConfigError(f"config error: {message}") from None
+    variants = config.get("variants")
+    if not isinstance(variants, dict) or config.get("study") not in variants:
+        names = sorted(variants) if isinstance(variants, dict) else []
+        raise StudyConfigError(
+            f"config error: study={config.get('study')!r} is not one of {names} "
+            "(workflow/config/config.yaml)"
+        )
+    return config
