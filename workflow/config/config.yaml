@@ -4,8 +4,8 @@
 #
 # Budgets measured on the 2-core development machine (1 thread per job, `-j2`): see README.md.
 # The sloshing cases run fewer forcing periods than the scenes' 18 (3 ramp periods + 2 in
-# `default`) and `default` stops at l0 = 2.5 mm: 18 periods at 2.5 mm alone take ~35 min per
-# run here. `full` runs the scenes' 18 periods at 5, 2.5 and 1.25 mm (hours).
+# `default`) and `default` stops at l0 = 3.5 mm: with 2.5 mm it took 31.5 min (measured), the
+# two 2.5 mm original runs alone 1,001 s and 763 s of it; 18 periods at 2.5 mm take over an hour. `full` runs the scenes' 18 periods at 5, 2.5 and 1.25 mm (hours).
 study: default
 
 variants:
@@ -52,8 +52,8 @@ variants:
 
   default:
     description: >-
-      The laptop study (about 30 minutes on 2 cores): three spacings per case, sloshing for
-      5 forcing periods (3 ramp + 2 analysed) at 5, 3.5 and 2.5 mm.
+      The laptop study (about 20 minutes on 2 cores): three spacings per case, sloshing for
+      5 forcing periods (3 ramp + 2 analysed) at 6, 5 and 3.5 mm (2.5 mm is in `full`).
     methods: [original, subflow]
     threads: 1
     cases:
@@ -67,10 +67,10 @@ variants:
         {scene: hydrostatic, kind: hydrostatic, probe: d250, spacings_mm: [15, 10, 7.5],
          end: 1.0, output_interval: 0.01}
       sloshing_T1.3:
-        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [5, 3.5, 2.5],
+        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [6, 5, 3.5],
          periods: 5, output_interval: 0.002}
       sloshing_T1.7:
-        {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [5, 3.5, 2.5],
+        {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [6, 5, 3.5],
          periods: 5, output_interval: 0.002}
     stability:
       courant:
