@@ -26,3 +26,21 @@ def lattice():
     margin = RE_LAP + 0.1 * L0
     interior = np.all((position > margin) & (position < n * L0 - margin), axis=1)
     return position, kind, start, index, interior, lattice_constants(L0, RE_SMALL, RE_SMALL, RE_LAP)
+
+
+def config_paths(value, prefix=()):
+    """Every (path, value) in a nested config (dicts and lists), the root included."""
+    yield prefix, value
+    if isinstance(value, dict):
+        for key, sub in value.items():
+            yield from config_paths(sub, (*prefix, key))
+    elif isinstance(value, list):
+        for index, sub in enumerate(value):
+            yield from config_paths(sub, (*prefix, index))
+
+
+def config_node(config, path):
+    """The value at ``path`` (a tuple of keys and indices) in a nested config."""
+    for part in path:
+        config = config[part]
+    return config

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from conftest import config_node, config_paths
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -47,35 +48,19 @@ _bad_values = st.recursive(
 _keys = st.text(min_size=1, max_size=8) | st.integers(-3, 3)
 
 
-def _paths(node, prefix=()):
-    yield prefix
-    if isinstance(node, dict):
-        for key, value in node.items():
-            yield from _paths(value, (*prefix, key))
-    elif isinstance(node, list):
-        for i, value in enumerate(node):
-            yield from _paths(value, (*prefix, i))
-
-
-def _get(node, path):
-    for part in path:
-        node = node[part]
-    return node
-
-
 def _mutate(data, document):
     """1 to 3 random edits: replace a value, delete a key, or add an unknown key."""
     document = copy.deepcopy(document)
     for _ in range(data.draw(st.integers(1, 3))):
-        paths = [p for p in _paths(document) if p]
+        paths = [p for p, _ in config_paths(document) if p]
         path = data.draw(st.sampled_from(paths))
-        parent = _get(document, path[:-1])
+        parent = config_node(document, path[:-1])
         action = data.draw(st.sampled_from(["replace", "delete", "add"]))
         if action == "replace":
             parent[path[-1]] = data.draw(_bad_values)
         elif action == "delete" and isinstance(parent, dict):
             del parent[path[-1]]
-        elif isinstance(target := _get(document, path), dict):
+        elif isinstance(target := config_node(document, path), dict):
             target[data.draw(_keys)] = data.draw(_bad_values)
         else:
             parent[path[-1]] = data.draw(_bad_values)

@@ -5,6 +5,7 @@ import json
 import math
 
 import pytest
+from conftest import config_node, config_paths
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from jsonschema import Draft202012Validator
@@ -524,23 +525,6 @@ def test_scene_json_is_canonical():
 # ---- property test ----------------------------------------------------------------------
 
 
-def _paths(value, prefix=()):
-    """Every (path, value) in a nested config, the root included."""
-    yield prefix, value
-    if isinstance(value, dict):
-        for key, sub in value.items():
-            yield from _paths(sub, (*prefix, key))
-    elif isinstance(value, list):
-        for index, sub in enumerate(value):
-            yield from _paths(sub, (*prefix, index))
-
-
-def _node(config, path):
-    for part in path:
-        config = config[part]
-    return config
-
-
 _scalars = st.one_of(
     st.none(),
     st.booleans(),
@@ -565,15 +549,15 @@ _junk = st.recursive(
 def test_mutations_give_valid_scene_or_one_line_error(data):
     config = minimal_scene()
     for _ in range(data.draw(st.integers(1, 3))):
-        paths = [path for path, _ in _paths(config)]
+        paths = [path for path, _ in config_paths(config)]
         path = data.draw(st.sampled_from(paths))
         action = data.draw(st.sampled_from(["replace", "delete", "add"]))
-        parent = _node(config, path[:-1]) if path else None
+        parent = config_node(config, path[:-1]) if path else None
         if action == "replace" and path:
             parent[path[-1]] = data.draw(_junk)
         elif action == "delete" and path and isinstance(parent, dict):
             del parent[path[-1]]
-        elif isinstance(target := _node(config, path), dict):
+        elif isinstance(target := config_node(config, path), dict):
             key = data.draw(st.text(min_size=1, max_size=8) | st.integers() | st.none())
             target[key] = data.draw(_junk)
     try:
