@@ -25,6 +25,10 @@ VARIABLES = {
         "mean sub-flow pressure-solver iterations per step since the last sample",
     ),
     "subflow_velocity_deviation": ("m s-1", "rms of |u_ALE - u| over the fluid particles"),
+    "subflow_resets": (
+        "1",
+        "particles whose u_ALE was reset to u (subflow.reset_deviation) since the last sample",
+    ),
     "pressure_iterations": ("1", "mean pressure-solver iterations per step since the last sample"),
     "kinetic_energy": ("J m-1", "fluid kinetic energy per unit depth in the tank frame"),
     "potential_energy": ("J m-1", "fluid potential energy per unit depth above the floor"),
@@ -95,7 +99,7 @@ class Recorder:
             )
         }
         if subflow:
-            for name in ("subflow_iterations", "subflow_velocity_deviation"):
+            for name in ("subflow_iterations", "subflow_velocity_deviation", "subflow_resets"):
                 self.diagnostics[name] = np.full(ns, np.nan)
         self.speed_limited = np.zeros(ns, np.int64)
         self.steps = np.zeros(ns, np.int64)

@@ -311,27 +311,67 @@ SCENE_SCHEMA: dict[str, Any] = _object(
                 ),
                 "gradient_minimum_pressure": _boolean(
                     "Use the neighbourhood minimum pressure as the reference of eq. (1) in "
-                    "eq. (11), as the MPS step does; false uses P_i as printed. Chosen by "
-                    "measurement, see solver.subflow.",
-                    True,
+                    "eq. (11), as the MPS step does; false uses P_i as printed (needed by the "
+                    "corrected operators, which are exact only with P_i). Chosen by measurement, "
+                    "see solver.subflow.",
+                    False,
+                ),
+                "operators": _enum(
+                    "Divergence of eq. (9) and pressure gradient of eq. (11): mps = as printed "
+                    "(eqs. 9 and 1); corrected = the same sums with the moment-matrix correction, "
+                    "exact for linear fields on any arrangement. Chosen by measurement, see "
+                    "solver.subflow.",
+                    ["mps", "corrected"],
+                    "corrected",
                 ),
                 "convection": _boolean(
                     "Keep the ALE convection term -((u_ALE - u) . grad) u_ALE of eq. (8).", True
                 ),
                 "surface_velocity": _enum(
-                    "u_ALE on free-surface particles: particle = set to the particle velocity "
-                    "after each step (kinematic condition, nodes on the surface are material); "
-                    "free = left to eq. (8). Project choice, see solver.subflow.",
-                    ["particle", "free"],
-                    "particle",
+                    "u_ALE on the free-surface band after each step: extrapolate = weighted mean "
+                    "of u_ALE over the neighbours inside the fluid (the particle velocity where "
+                    "there are none); particle = the particle velocity (nodes on the surface are "
+                    "material); free = left to eqs. (8)-(11). Chosen by measurement, see "
+                    "solver.subflow.",
+                    ["extrapolate", "particle", "free"],
+                    "extrapolate",
+                ),
+                "surface_set": _enum(
+                    "Dirichlet particles (P_ALE = 0) of eq. (10): mps = those of eq. (6); "
+                    "open = those of them with no neighbour within re_gradient inside the cone "
+                    "of half-angle surface_cone around the direction where their neighbourhood "
+                    "is thinnest, so that holes in the jittering interior are not pressure "
+                    "sinks. Chosen by measurement, see solver.subflow.",
+                    ["open", "mps"],
+                    "open",
+                ),
+                "hole_density": _number(
+                    "surface_set: open takes back only particles with n* at least this times "
+                    "n0 (a hole in the bulk is nearly full; spray is not). Project choice.",
+                    exclusiveMinimum=0,
+                    maximum=1,
+                    default=0.9,
+                ),
+                "surface_cone": _number(
+                    "Half-angle (degrees) of the cone of surface_set: open. Project choice.",
+                    exclusiveMinimum=0,
+                    exclusiveMaximum=90,
+                    default=45.0,
                 ),
                 "surface_asymmetry": _number(
                     "A fluid particle whose neighbourhood asymmetry |sum w e_ij| / sum w exceeds "
                     "this counts as on the surface for surface_velocity (0 = full neighbourhood, "
-                    "about 0.4 at a flat surface). Project choice, see solver.subflow.",
+                    "about 0.4 at a flat surface). Chosen by measurement, see solver.subflow.",
                     minimum=0,
                     maximum=1,
-                    default=0.2,
+                    default=0.1,
+                ),
+                "reset_deviation": _number(
+                    "Set u_ALE = u on a particle whose |u_ALE - u| exceeds this times the "
+                    "reference speed sqrt(2 g H) (0 = never). Chosen by measurement, see "
+                    "solver.subflow.",
+                    minimum=0,
+                    default=1.0,
                 ),
                 "resync_interval": _integer(
                     "Set u_ALE = u every this many steps; 0 = never (the paper mentions no "

@@ -72,7 +72,7 @@ class Simulation:
             + self.skin
         )
         self.dt_max, self.dt_min = time_step_limits(scene)
-        speed_ref = reference_speed(scene)
+        speed_ref = self.speed_ref = reference_speed(scene)
         self.speed_cap = scene["time"]["cfl"] * l0 / self.dt_min
         self.max_speed = scene["guards"]["max_speed"] or 2.0 * max(self.speed_cap, speed_ref)
         self.p_bound = guards.pressure_bound(
@@ -111,13 +111,21 @@ class Simulation:
             self.velocity_start = np.zeros((n, 2))  # u^n of the current step
             self.velocity_star_ale = np.zeros((n, 2))
             self.rhs_ale = np.zeros(n)
+            self.scratch_bool = np.zeros(n, np.bool_)
+            self.unknown_ale = np.zeros(n, np.bool_)
             self.diag_ale = np.zeros(n)
             self.row_len_ale = np.zeros(n, np.int64)
             self.col_ale = np.zeros(0, np.int32)
             self.val_ale = np.zeros(0)
             self.poisson_ale = pressure.make_solver(scene["pressure_solver"]["method"], n)
-            self.permuted += ["velocity_ale", "pressure_ale", "position_start", "velocity_start"]
+            self.permuted += [
+                "velocity_ale",
+                "pressure_ale",
+                "position_start",
+                "velocity_start",
+            ]
             self.subflow_iterations = 0
+            self.subflow_resets = 0
             self.subflow_residual = 0.0
         self.rebuilds = 0
         self._rebuild()
@@ -283,6 +291,21 @@ class Simulation:
         if sf["resync_interval"] and self.steps_done % sf["resync_interval"] == 0:
             self.velocity_ale[:] = self.velocity_start
         node_velocity = self.velocity if sf["node_velocity"] == "new" else self.velocity_start
+        unknown = self.unknown
+        if sf["surface_set"] == "open":
+            unknown = self.unknown_ale
+            self.holes_filled = subflow.surface_set(
+                self.position_start,
+                self.kind,
+                self.unknown,
+                self.number_density,
+                sf["hole_density"] * lat.n0_number_density,
+                self.start,
+                self.index,
+                lat.re_gradient,
+                np.cos(np.radians(sf["surface_cone"])),
+                unknown,
+            )
         coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
         subflow.predict(
             self.position_start,
@@ -305,12 +328,13 @@ class Simulation:
             self.position_start,
             self.velocity_star_ale,
             self.kind,
-            self.unknown,
+            unknown,
             self.start,
             self.index,
             lat.re_gradient,
             lat.n0_gradient,
             sf["normalisation"] == "local",
+            sf["operators"] == "corrected",
             self.density,
             dt,
             self.rhs_ale,
@@ -318,7 +342,7 @@ class Simulation:
         pressure.assemble_poisson(
             self.position_start,
             self.kind,
-            self.unknown,
+            unknown,
             self.start,
             self.index,
             lat.re_laplacian,
@@ -330,40 +354,74 @@ class Simulation:
             self.val_ale,
         )
         self.poisson_ale.setup(
-            self.diag_ale, self.start, self.row_len_ale, self.col_ale, self.val_ale, self.unknown
+            self.diag_ale, self.start, self.row_len_ale, self.col_ale, self.val_ale, unknown
         )
         self.subflow_iterations, self.subflow_residual = self.poisson_ale.solve(
             self.rhs_ale, self.pressure_ale, ps["tolerance"], ps["max_iterations"]
         )
         if sf["clip_negative_pressure"]:
             np.maximum(self.pressure_ale, 0.0, out=self.pressure_ale)
-        subflow.project(
-            self.position_start,
-            self.velocity_star_ale,
-            self.kind,
-            self.pressure_ale,
-            self.start,
-            self.index,
-            lat.re_gradient,
-            lat.n0_gradient,
-            sf["normalisation"] == "local",
-            sf["gradient_minimum_pressure"],
-            self.density,
-            dt,
-            self.velocity_ale,
-        )
+        self.velocity_ale[:] = self.velocity_star_ale
+        self._subflow_gradient(self.velocity_ale, self.pressure_ale, dt)
         if sf["surface_velocity"] == "particle":
             self.surface_tied = subflow.surface_follows_particles(
                 self.position_start,
                 self.velocity_ale,
                 self.velocity,
                 self.kind,
-                self.unknown,
+                unknown,
                 self.start,
                 self.index,
                 lat.re_gradient,
                 sf["surface_asymmetry"],
             )
+        elif sf["surface_velocity"] == "extrapolate":
+            band = self.scratch_bool
+            self.surface_tied = subflow.surface_band(
+                self.position_start,
+                self.kind,
+                unknown,
+                self.start,
+                self.index,
+                lat.re_gradient,
+                sf["surface_asymmetry"],
+                band,
+            )
+            subflow.extrapolate_band(
+                self.position_start,
+                self.velocity_ale,
+                self.velocity,
+                self.kind,
+                band,
+                self.start,
+                self.index,
+                lat.re_laplacian,
+            )
+        if sf["reset_deviation"] > 0.0:
+            self.subflow_resets += subflow.reset_runaways(
+                self.velocity_ale, self.velocity, self.kind, sf["reset_deviation"] * self.speed_ref
+            )
+
+    def _subflow_gradient(self, velocity, field, dt):
+        """In place: ``velocity -= dt / rho grad field`` on the fluid particles (eq. 11)."""
+        lat = self.lattice
+        sf = self.scene["subflow"]
+        subflow.project(
+            self.position_start,
+            velocity,
+            self.kind,
+            field,
+            self.start,
+            self.index,
+            lat.re_gradient,
+            lat.n0_gradient,
+            sf["normalisation"] == "local",
+            sf["gradient_minimum_pressure"],
+            sf["operators"] == "corrected",
+            self.density,
+            dt,
+            velocity,
+        )
 
     def next_dt(self, vmax):
         """Time step for a fluid whose fastest particle moves at ``vmax``."""
@@ -563,7 +621,11 @@ class Simulation:
                 recorder.record_probes(k, previous + weight * (current - previous))
                 self.measure(recorder, k, dt, mean_iterations)
                 if self.subflow:
-                    recorder.record_diagnostics(k, subflow_iterations=mean_subflow_iterations)
+                    recorder.record_diagnostics(
+                        k,
+                        subflow_iterations=mean_subflow_iterations,
+                        subflow_resets=self.subflow_resets,
+                    )
                 recorder.speed_limited[k] = loop.limited_since
                 recorder.steps[k] = loop.steps
                 loop.next_sample += 1
@@ -571,6 +633,8 @@ class Simulation:
             if sampled:
                 loop.iterations_since = loop.steps_since = loop.limited_since = 0
                 loop.subflow_iterations_since = 0
+                if self.subflow:
+                    self.subflow_resets = 0
             while (
                 loop.next_snapshot < len(snapshot_times)
                 and t >= snapshot_times[loop.next_snapshot] - eps

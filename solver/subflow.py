@@ -13,23 +13,54 @@ choice is not clear-cut):
 - Node velocity in eq. (8).  ``subflow.node_velocity: new`` (default) uses ``u^{n+1}``: by eq. (7)
   the particles travel from ``r^n`` to ``r^{n+1} = r^n + dt u^{n+1}``, so ``u^{n+1}`` *is* the node
   velocity over the step.  ``old`` uses ``u^n``.
-- Free surface.  The Dirichlet particles (``P_ALE = 0``) and the wall treatment are those of the
-  MPS step (``n* < beta n0``, two wall layers in the equation, dummies out), as the method asks.
+- Free surface.  The wall treatment is that of the MPS step (two wall layers in the equation,
+  dummies out).  The Dirichlet particles (``P_ALE = 0``): ``subflow.surface_set: open``
+  (default) takes those of eq. (6) (``n* < beta n0``) except the ones with ``n* >= hole_density
+  n0`` (0.9) that have a fluid neighbour within ``re_gradient`` inside a cone (half-angle
+  ``surface_cone``, 45 degrees) around the direction in which their neighbourhood is thinnest
+  (:func:`surface_set`).  Those are holes in the jittering interior: as Dirichlet particles
+  they are pressure sinks that draw the neighbouring u_ALE in, and when they rejoin the bulk the
+  convergent u_ALE gives a pressure spike over the whole column (measured on the still-water
+  column: rms deviation of P_ALE from hydrostatic jumping from 230 Pa to 1-2 kPa for one step,
+  several times per 100 steps).  ``mps`` uses the set of eq. (6) unchanged.
 - Operators.  Convection: eq. (1) per velocity component over the fluid neighbours, normalised by
   the local weight sum (a non-conservative gradient; wall values would impose a no-slip profile).
-  Viscosity: eq. (3) with the walls at rest, as in eq. (4).  Divergence: eq. (9) over fluid and
-  wall particles (walls carry the wall velocity, zero in the tank frame).  Pressure gradient of
-  eq. (11): eq. (1) with ``P_j - P_i`` (no neighbourhood minimum: the sub-flow moves no particle,
-  so it needs no repulsive stabilisation) over fluid and wall particles, local normalisation.
+  Viscosity: eq. (3) with the walls at rest, as in eq. (4).  Divergence eq. (9) and pressure
+  gradient of eq. (11) over fluid and wall particles (walls carry the wall velocity, zero in the
+  tank frame), with ``P_j - P_i`` in eq. (1) (the sub-flow moves no particle, so it needs no
+  repulsive minimum-pressure stabilisation).  ``subflow.operators: corrected`` (default) adds the
+  moment-matrix correction ``M_i^-1``, ``M_i = sum_j w r_ij r_ij^T / r_ij^2``, to both sums so
+  that they are exact for linear fields on any arrangement; ``mps`` keeps them as printed (exact
+  only on a regular lattice).  Measured on the still-water column (``hydrostatic``, l0 = 7.5 mm,
+  whose MPS particles jitter at 0.13 m/s rms after 0.5 s): with the printed operators the
+  gradient of the hydrostatic P_ALE is wrong by a fraction of rho g on the disordered nodes and
+  u_ALE picks up the jitter (0.09 m/s rms at 1 s); corrected, it stays at 0.01 m/s.
 - Poisson matrix.  Eq. (10) uses the Laplacian of eq. (3) and the same compressibility term as
   eq. (6) (relative size ~1e-5; it keeps isolated groups regular without pinning).
-- Free surface velocity.  ``subflow.surface_velocity: particle`` (default) sets ``u_ALE = u`` on
-  the particles that form the free surface after every step (the kinematic condition: nodes on
-  the surface are material; see :func:`surface_follows_particles` for the definition and the
-  instability it removes); ``free`` leaves them to eq. (8) alone.
+- Free surface band.  Nodes with a one-sided neighbourhood make the approximate projection of
+  eqs. (9)-(11) unstable: on a disordered arrangement the linear map ``u* -> u^{n+1}`` has
+  eigenvalues below -1 (measured -1.34 on the still-water column at l0 = 15 mm after 0.6 s),
+  localised at Dirichlet particles and the unknowns beside them.
+  ``subflow.surface_velocity: extrapolate`` (default) overwrites ``u_ALE`` on the band
+  (Dirichlet particles and unknowns with neighbourhood asymmetry above
+  ``subflow.surface_asymmetry``, default 0.1) by its weighted mean over the neighbours inside
+  the fluid, the free-surface velocity condition of grid methods
+  (MAC); with it the largest eigenvalue is 1.00-1.006.  ``particle`` sets ``u_ALE = u`` there
+  (the kinematic condition, but it feeds the particle jitter in: eigenvalues up to 2.3), ``free``
+  leaves the band to eqs. (8)-(11).
 - Synchronisation.  ``u_ALE = u`` at t = 0; ``subflow.resync_interval`` steps (0 = never, the
   default) re-synchronises it with the particle velocity.  The drift ``rms|u_ALE - u|`` is written
   per output sample so its size stays visible.
+- Runaway particles.  In splashes and thin sheets the approximate projection can still amplify
+  u_ALE locally.  ``subflow.reset_deviation`` (default 1.0) sets ``u_ALE = u`` on a particle whose
+  ``|u_ALE - u|`` exceeds that many reference speeds ``sqrt(2 g H)`` (:func:`reset_runaways`);
+  the count is written per sample (``subflow_resets``).  Without it the dam break (l0 = 4 mm)
+  stopped at 0.32 s and the T = 1.3 s sloshing tank (5 mm) at 4.2 s; with it both complete.
+
+Status (measured, see the open issue): the still-water column is stable and smooth (P_ALE
+within 0.2 % of rho g (h - y) with the surface h it shows, temporal standard deviation 0.06-0.13
+of the MPS pressure's over [1, 4] s), but at impacts P_ALE is as noisy as the MPS pressure
+(dam break, 4 mm: noise measure 0.64 of the MPS one, first-impact impulse 14 % lower).
 """
 
 import numba
@@ -114,7 +145,9 @@ def predict(
 
 
 @numba.njit(parallel=True, cache=True)
-def source(position, velocity_star, kind, unknown, start, index, re, n0, local, density, dt, out):
+def source(
+    position, velocity_star, kind, unknown, start, index, re, n0, local, corrected, density, dt, out
+):
     """Eqs. (9)-(10): right-hand side ``-rho D_i / dt`` of ``-lap P_ALE`` on the unknowns.
 
     ``D_i`` is the divergence model eq. (9) over fluid and wall neighbours, normalised by the
@@ -129,6 +162,14 @@ def source(position, velocity_star, kind, unknown, start, index, re, n0, local, 
         yi = position[i, 1]
         s = 0.0
         wsum = 0.0
+        # velocity-gradient tensor sums and the moment matrix, for the corrected form
+        gux = 0.0
+        guy = 0.0
+        gvx = 0.0
+        gvy = 0.0
+        mxx = 0.0
+        mxy = 0.0
+        myy = 0.0
         for k in range(start[i], start[i + 1]):
             j = index[k]
             if kind[j] == DUMMY:
@@ -143,8 +184,21 @@ def source(position, velocity_star, kind, unknown, start, index, re, n0, local, 
             dv = velocity_star[j, 1] - velocity_star[i, 1]
             s += w * (du * dx + dv * dy) / r2
             wsum += w
-        norm = wsum if local else n0
-        d = DIM * s / norm if norm > 0.0 else 0.0
+            f = w / r2
+            gux += f * du * dx
+            guy += f * du * dy
+            gvx += f * dv * dx
+            gvy += f * dv * dy
+            mxx += f * dx * dx
+            mxy += f * dx * dy
+            myy += f * dy * dy
+        det = mxx * myy - mxy * mxy
+        if corrected and det > 1e-3 * (mxx + myy) ** 2:
+            # trace of (sum_j w du_ij r_ij^T / r^2) M^-1: exact for a linear velocity field
+            d = (gux * myy - guy * mxy + gvy * mxx - gvx * mxy) / det
+        else:
+            norm = wsum if local else n0
+            d = DIM * s / norm if norm > 0.0 else 0.0
         out[i] = -density * d / dt
         if kind[i] == FLUID:
             dmax = max(dmax, abs(d))
@@ -163,6 +217,7 @@ def project(
     n0,
     local,
     use_minimum,
+    corrected,
     density,
     dt,
     out,
@@ -188,6 +243,9 @@ def project(
         gx = 0.0
         gy = 0.0
         wsum = 0.0
+        mxx = 0.0
+        mxy = 0.0
+        myy = 0.0
         for k in range(start[i], start[i + 1]):
             j = index[k]
             if kind[j] == DUMMY:
@@ -202,10 +260,22 @@ def project(
             gx += f * dx
             gy += f * dy
             wsum += w
-        norm = wsum if local else n0
-        if norm > 0.0:
-            gx *= DIM / norm
-            gy *= DIM / norm
+            mxx += w * dx * dx / r2
+            mxy += w * dx * dy / r2
+            myy += w * dy * dy / r2
+        det = mxx * myy - mxy * mxy
+        if corrected and det > 1e-3 * (mxx + myy) ** 2:
+            # first-order consistent: grad = M^-1 sum_j w (P_j - P_i) r_ij / r^2 with the moment
+            # matrix M = sum_j w r_ij r_ij^T / r^2 (equals sum w / d on a full lattice)
+            cx = (myy * gx - mxy * gy) / det
+            cy = (mxx * gy - mxy * gx) / det
+            gx = cx
+            gy = cy
+        else:
+            norm = wsum if local else n0
+            if norm > 0.0:
+                gx *= DIM / norm
+                gy *= DIM / norm
         out[i, 0] = velocity_star[i, 0] - dt / density * gx
         out[i, 1] = velocity_star[i, 1] - dt / density * gy
 
@@ -269,3 +339,168 @@ def velocity_deviation(velocity_ale, velocity, kind):
             ) ** 2
             n += 1
     return np.sqrt(s / n) if n else 0.0
+
+
+@numba.njit(cache=True)
+def asymmetry(position, kind, start, index, re, i):
+    """``|sum_j w e_ij| / sum_j w`` over the non-dummy neighbours of ``i`` (kernel eq. 2): 0 for a
+    full, symmetric neighbourhood, about 0.4 at a flat free surface, 1 for a lone pair."""
+    xi = position[i, 0]
+    yi = position[i, 1]
+    sx = 0.0
+    sy = 0.0
+    wsum = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        if kind[j] == DUMMY:
+            continue
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r = np.sqrt(dx * dx + dy * dy)
+        w = weight(r, re)
+        if w == 0.0:
+            continue
+        sx += w * dx / r
+        sy += w * dy / r
+        wsum += w
+    return np.sqrt(sx * sx + sy * sy) / wsum if wsum > 0.0 else 1.0
+
+
+@numba.njit(cache=True)
+def covered(position, kind, start, index, re, cone_cosine, i):
+    """Whether a non-dummy neighbour of ``i`` lies within ``re`` inside the cone of half-angle
+    ``arccos(cone_cosine)`` around the direction ``-sum_j w e_ij`` in which the neighbourhood of
+    ``i`` is thinnest (a symmetric neighbourhood counts as covered).  A particle on the free
+    surface has open space in that direction; a hole in the interior does not."""
+    xi = position[i, 0]
+    yi = position[i, 1]
+    sx = 0.0
+    sy = 0.0
+    wsum = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        if kind[j] == DUMMY:
+            continue
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r = np.sqrt(dx * dx + dy * dy)
+        w = weight(r, re)
+        if w == 0.0:
+            continue
+        sx += w * dx / r
+        sy += w * dy / r
+        wsum += w
+    norm = np.sqrt(sx * sx + sy * sy)
+    if wsum == 0.0:
+        return False
+    if norm <= 1e-6 * wsum:
+        return True
+    nx = -sx / norm
+    ny = -sy / norm
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        if kind[j] != FLUID:
+            continue
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r = np.sqrt(dx * dx + dy * dy)
+        if 0.0 < r < re and dx * nx + dy * ny > cone_cosine * r:
+            return True
+    return False
+
+
+@numba.njit(parallel=True, cache=True)
+def surface_set(
+    position,
+    kind,
+    unknown,
+    number_density,
+    hole_density,
+    start,
+    index,
+    re,
+    cone_cosine,
+    out_unknown,
+):
+    """Unknowns of eq. (10): those of eq. (6) plus the particles that eq. (6) puts on the free
+    surface (``n* < beta n0``) although they are :func:`covered` in the direction of their
+    thinnest neighbourhood: holes in the jittering interior, not the surface.  Returns how many
+    were taken back."""
+    count = 0
+    for i in prange(position.shape[0]):
+        out_unknown[i] = unknown[i]
+        if kind[i] != DUMMY and not unknown[i] and number_density[i] >= hole_density:
+            if covered(position, kind, start, index, re, cone_cosine, i):
+                out_unknown[i] = True
+                count += 1
+    return count
+
+
+@numba.njit(parallel=True, cache=True)
+def surface_band(position, kind, unknown, start, index, re, asymmetry_limit, band):
+    """Mark the fluid particles of the free-surface band: Dirichlet particles of eq. (10) and
+    unknowns whose neighbourhood is one-sided (:func:`asymmetry` above ``asymmetry_limit``).
+    Returns how many were marked."""
+    count = 0
+    for i in prange(position.shape[0]):
+        band[i] = False
+        if kind[i] != FLUID:
+            continue
+        mark = not unknown[i] or asymmetry(position, kind, start, index, re, i) > asymmetry_limit
+        if mark:
+            band[i] = True
+            count += 1
+    return count
+
+
+@numba.njit(parallel=True, cache=True)
+def extrapolate_band(position, velocity_ale, velocity, kind, band, start, index, re):
+    """``u_ALE`` of a surface-band particle: the weighted mean (kernel of eq. 2, radius ``re``) of
+    ``u_ALE`` over its fluid neighbours outside the band; the particle velocity ``u`` where it has
+    none (a detached drop or a thin jet carries no sub-flow pressure).  Band particles read only
+    particles outside the band, so the update is order-independent."""
+    for i in prange(position.shape[0]):
+        if not band[i]:
+            continue
+        xi = position[i, 0]
+        yi = position[i, 1]
+        su = 0.0
+        sv = 0.0
+        wsum = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            if kind[j] != FLUID or band[j]:
+                continue
+            w = weight(np.hypot(position[j, 0] - xi, position[j, 1] - yi), re)
+            su += w * velocity_ale[j, 0]
+            sv += w * velocity_ale[j, 1]
+            wsum += w
+        if wsum > 0.0:
+            velocity_ale[i, 0] = su / wsum
+            velocity_ale[i, 1] = sv / wsum
+        else:
+            velocity_ale[i, 0] = velocity[i, 0]
+            velocity_ale[i, 1] = velocity[i, 1]
+
+
+@numba.njit(parallel=True, cache=True)
+def reset_runaways(velocity_ale, velocity, kind, limit):
+    """``u_ALE = u`` on the fluid particles where ``|u_ALE - u| > limit`` (m/s); returns how many.
+
+    The sub-flow describes the same flow as the particles, so a deviation far beyond the flow's
+    speed scale is numerical (it starts in splashes and thin sheets, where the approximate
+    projection of eqs. (9)-(11) is not a contraction) and would otherwise grow until the run
+    stops.
+    """
+    count = 0
+    limit2 = limit * limit
+    for i in prange(velocity.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        du = velocity_ale[i, 0] - velocity[i, 0]
+        dv = velocity_ale[i, 1] - velocity[i, 1]
+        if du * du + dv * dv > limit2:
+            velocity_ale[i, 0] = velocity[i, 0]
+            velocity_ale[i, 1] = velocity[i, 1]
+            count += 1
+    return count

@@ -1,7 +1,7 @@
-"""The sub-flow kernels (eqs. 8-11) on a regular lattice, and what the method writes.
+"""The sub-flow kernels (eqs. 8-11) on regular and disordered lattices, and what the method writes.
 
-The sub-flow method is not yet stable in long still-water runs (see solver/subflow.py and the
-open issue); these tests pin down the discrete operators and the outputs.
+The sub-flow method is not yet stable in violent runs (see solver/subflow.py and the open issue);
+these tests pin down the discrete operators, the surface band and the outputs.
 """
 
 import numpy as np
@@ -10,6 +10,8 @@ from conftest import L0, RE_LAP, RE_SMALL
 
 import solver
 from solver import subflow
+from solver.kinds import FLUID
+from solver.neighbours import neighbour_list
 from solver.scene import load_scene
 from solver.simulation import Simulation
 
@@ -25,7 +27,19 @@ def test_divergence_eq9_exact_for_linear_velocity(lattice, local):
     rhs = np.zeros(len(position))
     density, dt = 1000.0, 1e-3
     subflow.source(
-        position, velocity, kind, unknown, start, index, RE, c.n0_gradient, local, density, dt, rhs
+        position,
+        velocity,
+        kind,
+        unknown,
+        start,
+        index,
+        RE,
+        c.n0_gradient,
+        local,
+        False,
+        density,
+        dt,
+        rhs,
     )
     # rhs = -rho D / dt with D = 1.5 + 0.5
     assert np.allclose(rhs[interior], -density * 2.0 / dt, rtol=1e-10)
@@ -80,6 +94,7 @@ def test_projection_eq11_with_linear_pressure(lattice, use_minimum):
         c.n0_gradient,
         False,
         use_minimum,
+        False,
         1000.0,
         dt,
         out,
@@ -128,3 +143,120 @@ def test_subflow_writes_both_pressures():
     assert ds.pressure_mps.dims == ("time", "probe") and ds.pressure_mps.attrs["units"] == "Pa"
     assert ds.particle_pressure_mps.dims == ("snapshot", "particle")
     assert "subflow_velocity_deviation" in ds
+
+
+@pytest.fixture
+def disordered(lattice):
+    """The lattice of ``lattice`` with every particle displaced by up to 0.15 l0 (seeded)."""
+    position, kind, _, _, interior, c = lattice
+    rng = np.random.default_rng(7)
+    moved = position + rng.uniform(-0.15, 0.15, position.shape) * L0
+    start, index = neighbour_list(moved, kind, RE_LAP + 0.5 * L0)
+    return moved, kind, start, index, interior, c
+
+
+def _source(position, velocity, kind, start, index, c, corrected):
+    rhs = np.zeros(len(position))
+    unknown = np.ones(len(position), bool)
+    subflow.source(
+        position, velocity, kind, unknown, start, index, RE, c.n0_gradient, False, corrected,
+        1000.0, 1e-3, rhs,
+    )  # fmt: skip
+    return -rhs * 1e-3 / 1000.0  # D_i
+
+
+def _project(position, pressure, kind, start, index, c, corrected):
+    out = np.zeros_like(position)
+    subflow.project(
+        position, np.zeros_like(position), kind, pressure, start, index, RE, c.n0_gradient,
+        False, False, corrected, 1000.0, 1e-3, out,
+    )  # fmt: skip
+    return -out * 1000.0 / 1e-3  # grad P_i
+
+
+def test_corrected_operators_exact_for_linear_fields_on_a_disordered_lattice(disordered):
+    position, kind, start, index, interior, c = disordered
+    x, y = position.T
+    velocity = np.column_stack([1.5 * x + 0.2 * y, -0.7 * x + 0.5 * y])
+    pressure = 3.0e4 * x - 9810.0 * y
+    divergence = _source(position, velocity, kind, start, index, c, True)
+    gradient = _project(position, pressure, kind, start, index, c, True)
+    # exact everywhere the neighbourhood spans the plane, edges included
+    assert np.allclose(divergence, 2.0, rtol=1e-9)
+    assert np.allclose(gradient, [3.0e4, -9810.0], rtol=1e-9)
+    # the printed eqs. (9) and (1) are not: this is what the correction is for
+    printed_div = _source(position, velocity, kind, start, index, c, False)
+    printed_grad = _project(position, pressure, kind, start, index, c, False)
+    assert np.abs(printed_div[interior] - 2.0).max() > 0.05
+    assert np.abs(printed_grad[interior, 1] + 9810.0).max() > 0.05 * 9810.0
+
+
+def test_corrected_operators_equal_printed_ones_on_a_regular_lattice(lattice):
+    position, kind, start, index, interior, c = lattice
+    x, y = position.T
+    velocity = np.column_stack([1.5 * x + 0.2 * y, -0.7 * x + 0.5 * y])
+    pressure = 3.0e4 * x - 9810.0 * y
+    for corrected in (False, True):
+        assert np.allclose(
+            _source(position, velocity, kind, start, index, c, corrected)[interior], 2.0
+        )
+        assert np.allclose(
+            _project(position, pressure, kind, start, index, c, corrected)[interior],
+            [3.0e4, -9810.0],
+        )
+
+
+def test_surface_band_takes_the_velocity_of_the_fluid_inside(lattice):
+    position, kind, start, index, interior, c = lattice
+    n = len(position)
+    unknown = np.ones(n, bool)
+    top = position[:, 1] > 29 * L0  # the last row: Dirichlet
+    unknown[top] = False
+    band = np.zeros(n, bool)
+    count = subflow.surface_band(position, kind, unknown, start, index, RE, 0.1, band)
+    edge = np.any((position < 1.5 * L0) | (position > 28.5 * L0), axis=1)
+    assert np.all(band[top]) and np.all(band[edge]) and not np.any(band[interior])
+    assert count == band.sum()
+    velocity_ale = np.zeros((n, 2))
+    velocity_ale[~band] = [0.3, -0.1]  # inside: a uniform flow
+    velocity = np.full((n, 2), 5.0)  # the particle velocity, used only without inner neighbours
+    subflow.extrapolate_band(position, velocity_ale, velocity, kind, band, start, index, RE_LAP)
+    assert np.allclose(velocity_ale[kind == FLUID], [0.3, -0.1])
+    # an isolated drop: no fluid neighbour outside the band, so it takes the particle velocity
+    velocity_ale[:] = 0.0
+    everything = np.ones(n, bool)
+    subflow.extrapolate_band(
+        position, velocity_ale, velocity, kind, everything, start, index, RE_LAP
+    )
+    assert np.all(velocity_ale == 5.0)
+
+
+def test_runaway_sub_flow_velocities_are_reset_to_the_particle_velocity():
+    kind = np.array([FLUID, FLUID, FLUID, 1], np.int8)
+    velocity = np.array([[1.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    velocity_ale = np.array([[1.5, 0.0], [3.1, 0.0], [0.0, -2.0], [9.0, 9.0]])
+    count = subflow.reset_runaways(velocity_ale, velocity, kind, 2.0)
+    assert count == 1  # only |u_ALE - u| = 2.1 > 2; exactly 2.0 stays, walls are left alone
+    assert np.array_equal(velocity_ale, [[1.5, 0.0], [1.0, 0.0], [0.0, -2.0], [9.0, 9.0]])
+
+
+def test_holes_in_the_bulk_rejoin_the_unknowns_but_the_surface_stays_dirichlet(lattice):
+    position, kind, start, index, interior, c = lattice
+    n = len(position)
+    number_density = np.full(n, c.n0_number_density)
+    unknown = np.ones(n, bool)
+    top = position[:, 1] > 29 * L0  # the free surface: open space above
+    hole = np.flatnonzero(interior)[len(np.flatnonzero(interior)) // 2]  # a bulk particle
+    spray = np.flatnonzero(interior)[0]  # nearly empty neighbourhood: stays on the surface
+    unknown[top] = unknown[hole] = unknown[spray] = False
+    number_density[top] = 0.95 * c.n0_number_density  # dense enough: the cone decides
+    number_density[hole] = 0.95 * c.n0_number_density
+    number_density[spray] = 0.3 * c.n0_number_density
+    out = np.zeros(n, bool)
+    count = subflow.surface_set(
+        position, kind, unknown, number_density, 0.9 * c.n0_number_density, start, index, RE,
+        np.cos(np.radians(45.0)), out,
+    )  # fmt: skip
+    assert out[hole] and count == 1
+    assert not np.any(out[top]) and not out[spray]
+    assert np.all(out[unknown])
