@@ -11,6 +11,13 @@ properties:
     type: object
     minProperties: 1
     additionalProperties: {$ref: "#/$defs/variant"}
+  checkpoint_interval:
+    type: number
+    minimum: 0
+    default: 60
+    description: >-
+      Wall-clock seconds between the checkpoints a solver job writes beside its outputs
+      (run.nc.checkpoint); a job killed and rerun resumes from the last one. 0 = no checkpoints.
 $defs:
   variant:
     type: object

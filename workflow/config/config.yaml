@@ -53,7 +53,7 @@ variants:
   default:
     description: >-
       The laptop study (about 20 minutes on 2 cores): three spacings per case, sloshing for
-      5 forcing periods (3 ramp + 2 analysed) at 6, 5 and 3.5 mm (2.5 mm is in `full`).
+      5 forcing periods (3 ramp + 2 analysed) at 6, 5 and 4 mm (2.5 mm is in `full`).
     methods: [original, subflow]
     threads: 1
     cases:
@@ -67,10 +67,10 @@ variants:
         {scene: hydrostatic, kind: hydrostatic, probe: d250, spacings_mm: [15, 10, 7.5],
          end: 1.0, output_interval: 0.01}
       sloshing_T1.3:
-        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [6, 5, 3.5],
+        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [6, 5, 4],
          periods: 5, output_interval: 0.002}
       sloshing_T1.7:
-        {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [6, 5, 3.5],
+        {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [6, 5, 4],
          periods: 5, output_interval: 0.002}
     stability:
       courant:

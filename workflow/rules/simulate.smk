@@ -12,6 +12,7 @@ rule simulate:
         periods="results/{case}/{method}/l0_{l0}/periods.csv",
     params:
         case=lambda wildcards: case_of(wildcards),
+        checkpoint_interval=config["checkpoint_interval"],
     threads: THREADS
     resources:
         runtime=runtime_minutes,

@@ -4,8 +4,8 @@ then summarise the run (status, cost, case and stability metrics, per-period pea
 An unstable run (the solver's guards stopped it) is written like any other and the job
 succeeds; its ``status`` attribute says why and when. Any exception fails the job.
 
-Kill safety: the run checkpoints itself every ``CHECKPOINT_INTERVAL`` seconds of wall time to
-``run.nc.checkpoint`` beside its outputs (not a declared output, so Snakemake leaves it alone
+Kill safety: the run checkpoints itself every ``checkpoint_interval`` seconds of wall time (study
+config, default 60; 0 = never) to ``run.nc.checkpoint`` beside its outputs (not a declared output, so Snakemake leaves it alone
 when it reruns an incomplete job).  A rerun after ``kill -9`` resumes from it when it holds the
 same scene, losing at most one interval; it is removed once the outputs are written.
 """
@@ -29,8 +29,6 @@ from solver.output import (  # noqa: E402
 from solver.scene import load_scene, scene_json  # noqa: E402
 from solver.simulation import Simulation  # noqa: E402
 
-CHECKPOINT_INTERVAL = 60.0  # s of wall time
-
 sm = snakemake  # noqa: F821
 case, method, l0 = sm.params.case, sm.wildcards.method, float(sm.wildcards.l0)
 with open(sm.log[0], "w", encoding="utf-8") as log:
@@ -52,9 +50,10 @@ with open(sm.log[0], "w", encoding="utf-8") as log:
             print(f"resuming from {checkpoint} at t = {sim.loop.t:.4f} s", file=log, flush=True)
     if sim is None:
         sim = Simulation(scene)
+    interval = float(sm.params.checkpoint_interval)
     recorder = sim.run(
-        checkpoint=lambda state: write_checkpoint(state, checkpoint),
-        checkpoint_interval=CHECKPOINT_INTERVAL,
+        checkpoint=(lambda state: write_checkpoint(state, checkpoint)) if interval > 0 else None,
+        checkpoint_interval=interval,
     )
     ds = recorder.to_dataset()
     series, snapshots = split_snapshots(ds)
