@@ -1,11 +1,11 @@
 """Kill safety under Snakemake itself (issue 7, item 2).
 
-A solver job of the workflow is killed with SIGKILL while it runs; Snakemake reports the job as
-failed and leaves no output behind; the rerun resumes from the job's checkpoint (losing at most
-one checkpoint interval) and writes the same probe series, bit for bit (one thread), as a run
-straight through.  The job is a hydrostatic column at l0 = 10 mm for 3 s (about 20 s of wall
-time), checkpointed every second; its case has a name of its own and its results folder is
-removed afterwards.
+A solver job of the workflow (`snakemake -j2`) is killed with SIGKILL while it runs; Snakemake
+reports the job as failed and leaves no output behind; the rerun resumes from the job's
+checkpoint (losing at most one checkpoint interval) and writes the same probe series, bit for
+bit (one thread), as a run straight through.  The job is a hydrostatic column at l0 = 10 mm for
+3 s (about 20 s of wall time), checkpointed every second; its case has a name of its own and its
+results folder is removed afterwards.
 """
 
 import os
@@ -54,7 +54,7 @@ def _command(config):
     target = f"results/{CASE}/original/l0_10/run.nc"
     return [
         SNAKEMAKE,
-        "-j1",
+        "-j2",
         target,
         "--configfile",
         str(config),

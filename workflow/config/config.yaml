@@ -4,8 +4,9 @@
 #
 # Budgets measured on the 2-core development machine (1 thread per job, `-j2`): see README.md.
 # The sloshing cases run fewer forcing periods than the scenes' 18 (3 ramp periods + 2 in
-# `default`) and `default` stops at l0 = 3.5 mm: with 2.5 mm it took 31.5 min (measured), the
-# two 2.5 mm original runs alone 1,001 s and 763 s of it; 18 periods at 2.5 mm take over an hour. `full` runs the scenes' 18 periods at 5, 2.5 and 1.25 mm (hours).
+# `default`) and `default` stops at l0 = 4 mm: with 3.5 mm it took 36 min 21 s from scratch
+# (measured), over the 30-minute budget, now that the sub-flow runs complete; 18 periods at
+# 2.5 mm take over an hour per run. `full` runs the scenes' 18 periods at 5, 2.5 and 1.25 mm.
 study: default
 
 variants:
@@ -52,7 +53,7 @@ variants:
 
   default:
     description: >-
-      The laptop study (about 20 minutes on 2 cores): three spacings per case, sloshing for
+      The laptop study (about 34 minutes on 2 cores): three spacings per case, sloshing for
       5 forcing periods (3 ramp + 2 analysed) at 6, 5 and 4 mm (2.5 mm is in `full`).
     methods: [original, subflow]
     threads: 1
