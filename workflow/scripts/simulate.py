@@ -4,10 +4,11 @@ then summarise the run (status, cost, case and stability metrics, per-period pea
 An unstable run (the solver's guards stopped it) is written like any other and the job
 succeeds; its ``status`` attribute says why and when. Any exception fails the job.
 
-Kill safety: the run checkpoints itself every ``checkpoint_interval`` seconds of wall time (study
-config, default 60; 0 = never) to ``run.nc.checkpoint`` beside its outputs (not a declared output, so Snakemake leaves it alone
-when it reruns an incomplete job).  A rerun after ``kill -9`` resumes from it when it holds the
-same scene, losing at most one interval; it is removed once the outputs are written.
+Kill safety: the run checkpoints itself every ``checkpoint_interval`` seconds of wall time
+(study config, default 60; 0 = never) to ``run.nc.checkpoint`` beside its outputs (not a
+declared output, so Snakemake leaves it alone when it reruns an incomplete job).  A rerun after
+``kill -9`` resumes from it when it holds the same scene, losing at most one interval; it is
+removed once the outputs are written.
 """
 
 import numba
