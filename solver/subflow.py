@@ -299,27 +299,7 @@ def surface_follows_particles(
     for i in prange(position.shape[0]):
         if kind[i] != FLUID:
             continue
-        tie = not unknown[i]
-        if not tie:
-            xi = position[i, 0]
-            yi = position[i, 1]
-            sx = 0.0
-            sy = 0.0
-            wsum = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = index[k]
-                if kind[j] == DUMMY:
-                    continue
-                dx = position[j, 0] - xi
-                dy = position[j, 1] - yi
-                r = np.sqrt(dx * dx + dy * dy)
-                w = weight(r, re)
-                if w == 0.0:
-                    continue
-                sx += w * dx / r
-                sy += w * dy / r
-                wsum += w
-            tie = wsum == 0.0 or np.sqrt(sx * sx + sy * sy) > asymmetry_limit * wsum
+        tie = not unknown[i] or asymmetry(position, kind, start, index, re, i) > asymmetry_limit
         if tie:
             velocity_ale[i, 0] = velocity[i, 0]
             velocity_ale[i, 1] = velocity[i, 1]
@@ -342,9 +322,9 @@ def velocity_deviation(velocity_ale, velocity, kind):
 
 
 @numba.njit(cache=True)
-def asymmetry(position, kind, start, index, re, i):
-    """``|sum_j w e_ij| / sum_j w`` over the non-dummy neighbours of ``i`` (kernel eq. 2): 0 for a
-    full, symmetric neighbourhood, about 0.4 at a flat free surface, 1 for a lone pair."""
+def _direction_sum(position, kind, start, index, re, i):
+    """``(sum_j w e_ij, sum_j w)`` over the non-dummy neighbours of ``i`` (kernel eq. 2), with
+    ``e_ij`` the unit vector towards ``j``: returns ``(sx, sy, wsum)``."""
     xi = position[i, 0]
     yi = position[i, 1]
     sx = 0.0
@@ -363,33 +343,26 @@ def asymmetry(position, kind, start, index, re, i):
         sx += w * dx / r
         sy += w * dy / r
         wsum += w
+    return sx, sy, wsum
+
+
+@numba.njit(cache=True)
+def asymmetry(position, kind, start, index, re, i):
+    """``|sum_j w e_ij| / sum_j w`` over the non-dummy neighbours of ``i``: 0 for a full,
+    symmetric neighbourhood, about 0.4 at a flat free surface, 1 for a lone pair (or none)."""
+    sx, sy, wsum = _direction_sum(position, kind, start, index, re, i)
     return np.sqrt(sx * sx + sy * sy) / wsum if wsum > 0.0 else 1.0
 
 
 @numba.njit(cache=True)
 def covered(position, kind, start, index, re, cone_cosine, i):
-    """Whether a non-dummy neighbour of ``i`` lies within ``re`` inside the cone of half-angle
+    """Whether a fluid neighbour of ``i`` lies within ``re`` inside the cone of half-angle
     ``arccos(cone_cosine)`` around the direction ``-sum_j w e_ij`` in which the neighbourhood of
     ``i`` is thinnest (a symmetric neighbourhood counts as covered).  A particle on the free
     surface has open space in that direction; a hole in the interior does not."""
     xi = position[i, 0]
     yi = position[i, 1]
-    sx = 0.0
-    sy = 0.0
-    wsum = 0.0
-    for k in range(start[i], start[i + 1]):
-        j = index[k]
-        if kind[j] == DUMMY:
-            continue
-        dx = position[j, 0] - xi
-        dy = position[j, 1] - yi
-        r = np.sqrt(dx * dx + dy * dy)
-        w = weight(r, re)
-        if w == 0.0:
-            continue
-        sx += w * dx / r
-        sy += w * dy / r
-        wsum += w
+    sx, sy, wsum = _direction_sum(position, kind, start, index, re, i)
     norm = np.sqrt(sx * sx + sy * sy)
     if wsum == 0.0:
         return False
