@@ -361,21 +361,23 @@ class Simulation:
         )
         if sf["clip_negative_pressure"]:
             np.maximum(self.pressure_ale, 0.0, out=self.pressure_ale)
-        self.velocity_ale[:] = self.velocity_star_ale
-        self._subflow_gradient(self.velocity_ale, self.pressure_ale, dt)
-        if sf["surface_velocity"] == "particle":
-            self.surface_tied = subflow.surface_follows_particles(
-                self.position_start,
-                self.velocity_ale,
-                self.velocity,
-                self.kind,
-                unknown,
-                self.start,
-                self.index,
-                lat.re_gradient,
-                sf["surface_asymmetry"],
-            )
-        elif sf["surface_velocity"] == "extrapolate":
+        subflow.project(
+            self.position_start,
+            self.velocity_star_ale,
+            self.kind,
+            self.pressure_ale,
+            self.start,
+            self.index,
+            lat.re_gradient,
+            lat.n0_gradient,
+            sf["normalisation"] == "local",
+            sf["gradient_minimum_pressure"],
+            sf["operators"] == "corrected",
+            self.density,
+            dt,
+            self.velocity_ale,
+        )
+        if sf["surface_velocity"] != "free":
             band = self.scratch_bool
             self.surface_tied = subflow.surface_band(
                 self.position_start,
@@ -387,41 +389,23 @@ class Simulation:
                 sf["surface_asymmetry"],
                 band,
             )
-            subflow.extrapolate_band(
-                self.position_start,
-                self.velocity_ale,
-                self.velocity,
-                self.kind,
-                band,
-                self.start,
-                self.index,
-                lat.re_laplacian,
-            )
+            if sf["surface_velocity"] == "particle":
+                self.velocity_ale[band] = self.velocity[band]
+            else:
+                subflow.extrapolate_band(
+                    self.position_start,
+                    self.velocity_ale,
+                    self.velocity,
+                    self.kind,
+                    band,
+                    self.start,
+                    self.index,
+                    lat.re_laplacian,
+                )
         if sf["reset_deviation"] > 0.0:
             self.subflow_resets += subflow.reset_runaways(
                 self.velocity_ale, self.velocity, self.kind, sf["reset_deviation"] * self.speed_ref
             )
-
-    def _subflow_gradient(self, velocity, field, dt):
-        """In place: ``velocity -= dt / rho grad field`` on the fluid particles (eq. 11)."""
-        lat = self.lattice
-        sf = self.scene["subflow"]
-        subflow.project(
-            self.position_start,
-            velocity,
-            self.kind,
-            field,
-            self.start,
-            self.index,
-            lat.re_gradient,
-            lat.n0_gradient,
-            sf["normalisation"] == "local",
-            sf["gradient_minimum_pressure"],
-            sf["operators"] == "corrected",
-            self.density,
-            dt,
-            velocity,
-        )
 
     def next_dt(self, vmax):
         """Time step for a fluid whose fastest particle moves at ``vmax``."""

@@ -46,8 +46,9 @@ choice is not clear-cut):
   ``subflow.surface_asymmetry``, default 0.1) by its weighted mean over the neighbours inside
   the fluid, the free-surface velocity condition of grid methods
   (MAC); with it the largest eigenvalue is 1.00-1.006.  ``particle`` sets ``u_ALE = u`` there
-  (the kinematic condition, but it feeds the particle jitter in: eigenvalues up to 2.3), ``free``
-  leaves the band to eqs. (8)-(11).
+  (the kinematic condition: nodes on the surface are material; it removed an earlier blow-up by
+  a factor of about 3 per step after 320 steps, but it feeds the particle jitter in: eigenvalues
+  up to 2.3), ``free`` leaves the band to eqs. (8)-(11).
 - Synchronisation.  ``u_ALE = u`` at t = 0; ``subflow.resync_interval`` steps (0 = never, the
   default) re-synchronises it with the particle velocity.  The drift ``rms|u_ALE - u|`` is written
   per output sample so its size stays visible.
@@ -278,33 +279,6 @@ def project(
                 gy *= DIM / norm
         out[i, 0] = velocity_star[i, 0] - dt / density * gx
         out[i, 1] = velocity_star[i, 1] - dt / density * gy
-
-
-@numba.njit(parallel=True, cache=True)
-def surface_follows_particles(
-    position, velocity_ale, velocity, kind, unknown, start, index, re, asymmetry_limit
-):
-    """Kinematic free-surface condition: ``u_ALE = u`` on the particles that form the surface.
-
-    The free surface is a material line and the particles define it, so the ALE nodes on it are
-    material and the relative velocity of eq. (8) vanishes there.  "On the surface" means a
-    free-surface (Dirichlet) fluid particle, or a fluid particle whose neighbourhood is one-sided:
-    ``|sum_j w r_ij / |r_ij|| / sum_j w > asymmetry_limit`` (0 for a full neighbourhood, about
-    0.4 at a flat surface).  Such a particle can be an unknown of eq. (10) when its number density
-    just passes ``beta n0``; with its neighbours on one side only, eq. (9) and the gradient of
-    eq. (11) then make a projection that amplifies its own velocity (measured: a factor of about
-    3 per step, blowing up a still-water run after 320 steps).  Returns how many were tied.
-    """
-    count = 0
-    for i in prange(position.shape[0]):
-        if kind[i] != FLUID:
-            continue
-        tie = not unknown[i] or asymmetry(position, kind, start, index, re, i) > asymmetry_limit
-        if tie:
-            velocity_ale[i, 0] = velocity[i, 0]
-            velocity_ale[i, 1] = velocity[i, 1]
-            count += 1
-    return count
 
 
 @numba.njit(cache=True)

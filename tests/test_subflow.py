@@ -105,16 +105,31 @@ def test_projection_eq11_with_linear_pressure(lattice, use_minimum):
 
 def test_surface_particles_follow_the_particle_velocity(lattice):
     position, kind, start, index, interior, c = lattice
-    velocity_ale = np.zeros_like(position)
-    velocity = np.ones_like(position)
     unknown = np.ones(len(position), bool)
-    tied = subflow.surface_follows_particles(
-        position, velocity_ale, velocity, kind, unknown, start, index, RE, 0.2
-    )
+    band = np.zeros(len(position), bool)
+    tied = subflow.surface_band(position, kind, unknown, start, index, RE, 0.2, band)
     edge = np.any((position < 1.5 * L0) | (position > 28.5 * L0), axis=1)
-    assert np.all(velocity_ale[edge] == 1.0)  # one-sided neighbourhoods
-    assert np.all(velocity_ale[interior] == 0.0)  # full neighbourhoods keep u_ALE
+    assert np.all(band[edge])  # one-sided neighbourhoods
+    assert not np.any(band[interior])  # full neighbourhoods keep u_ALE
     assert tied >= edge.sum()
+    # in a run with surface_velocity: particle, the band carries the particle velocity
+    sim = Simulation(
+        load_scene(
+            "dambreak",
+            [
+                "method=subflow",
+                "subflow.surface_velocity=particle",
+                "resolution.l0=0.012",
+                "time.end=0.03",
+                "time.output_interval=0.01",
+                "snapshots=[]",
+            ],
+        )
+    )
+    sim.run()
+    band = sim.scratch_bool
+    assert sim.surface_tied == band.sum() > 0
+    assert np.array_equal(sim.velocity_ale[band], sim.velocity[band])
 
 
 def _tiny(method):
