@@ -160,13 +160,15 @@ def write_pdf(sections: list[Section], title: str, path: str | Path) -> None:
         info["Title"] = title
 
 
-def _scene_periods(scene_name: str) -> float | None:
+def _scene_periods(spec: dict) -> tuple[float, float] | None:
+    """(forcing periods of the scene file, ramp periods of the case) of a sloshing case."""
     from solver.scene import load_scene
 
-    scene = load_scene(scene_name)
+    scene = load_scene(spec["scene"])
     if scene["motion"]["kind"] != "sway":
         return None
-    return scene["time"]["end"] / scene["motion"]["period"]
+    ramp = load_scene(spec["scene"], spec.get("set", []))["motion"]["ramp_periods"]
+    return scene["time"]["end"] / scene["motion"]["period"], float(ramp)
 
 
 def build_sections(
@@ -202,11 +204,12 @@ def build_sections(
         )
     for name in sloshing:
         spec = cases[name]
-        full = _scene_periods(spec["scene"])
+        periods = _scene_periods(spec)
+        full, ramp = periods if periods else (None, None)
         if full and spec.get("periods", full) < full - 1e-9:
             summary.paragraphs.append(
-                f"MISSING: {name} runs {spec['periods']:g} forcing periods (3 of them the "
-                f"ramp), not the scene's {full:g}, at l0 = "
+                f"MISSING: {name} runs {spec['periods']:g} forcing periods ({ramp:g} of them "
+                f"the ramp), not the scene's {full:g}, at l0 = "
                 f"{', '.join(f'{v:g}' for v in spec['spacings_mm'])} mm: the study's time "
                 "budget does not allow more on this machine (the 'full' variant runs 18 "
                 "periods at 5, 2.5 and 1.25 mm)."

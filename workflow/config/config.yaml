@@ -3,10 +3,11 @@
 # Spacings are in mm; a run writes results/<case>/<method>/l0_<mm>/.
 #
 # Budgets measured on the 2-core development machine (1 thread per job, `-j2`): see README.md.
-# The sloshing cases run fewer forcing periods than the scenes' 18 (3 ramp periods + 2 in
-# `default`) and `default` stops at l0 = 4 mm: with 3.5 mm it took 36 min 21 s from scratch
-# (measured), over the 30-minute budget, now that the sub-flow runs complete; 18 periods at
-# 2.5 mm take over an hour per run. `full` runs the scenes' 18 periods at 5, 2.5 and 1.25 mm.
+# The sloshing cases run fewer forcing periods than the scenes' 18 (`default`: a 2-period ramp
+# instead of the scenes' 3, then 2 analysed periods) and `default` stops at l0 = 4 mm: with 3
+# ramp periods and 3.5 mm it took 36 min 21 s from scratch (measured), over the 30-minute
+# budget; 18 periods at 2.5 mm take over an hour per run. `full` runs the scenes' 18 periods
+# at 5, 2.5 and 1.25 mm.
 study: default
 
 variants:
@@ -53,8 +54,8 @@ variants:
 
   default:
     description: >-
-      The laptop study (about 34 minutes on 2 cores): three spacings per case, sloshing for
-      5 forcing periods (3 ramp + 2 analysed) at 6, 5 and 4 mm (2.5 mm is in `full`).
+      The laptop study (under 30 minutes on 2 cores): three spacings per case, sloshing for
+      4 forcing periods (a 2-period ramp + 2 analysed) at 6, 5 and 4 mm (2.5 mm is in `full`).
     methods: [original, subflow]
     threads: 1
     cases:
@@ -69,10 +70,10 @@ variants:
          end: 1.0, output_interval: 0.01}
       sloshing_T1.3:
         {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [6, 5, 4],
-         periods: 5, output_interval: 0.002}
+         periods: 4, output_interval: 0.002, set: [motion.ramp_periods=2]}
       sloshing_T1.7:
         {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [6, 5, 4],
-         periods: 5, output_interval: 0.002}
+         periods: 4, output_interval: 0.002, set: [motion.ramp_periods=2]}
     stability:
       courant:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [10], end: 0.6,
@@ -87,7 +88,7 @@ variants:
         {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [10], periods: 6,
          output_interval: 0.002, resonance: true}
       roof_slam:
-        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [10], periods: 6,
+        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [15], periods: 6,
          output_interval: 0.002, resonance: true,
          set: ["fluid.blocks=[{x0: 0.0, y0: 0.0, x1: 0.6, y1: 0.24}]"]}
     regression: {phase_tolerance: 0.03, pressure_tolerance: 0.25}
