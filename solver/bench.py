@@ -18,9 +18,25 @@ prints per case:
 ``particle_steps_per_s``, ...).  ``--solver NAME`` picks the pressure solver
 (``pressure_solver.method``).  Performance claims of the project come from here.  Run it on an
 idle machine: numba's threads share the two cores with anything else that runs.
+
+``--solvers`` runs, instead, the measurements that choose the pressure solver and its tolerance
+(records with ``"table": "solver"`` and ``"table": "tolerance"``):
+
+- :func:`compare_solvers`: the dam break at l0 = 2.5 mm (about 8k particles, like the sloshing
+  tank at the paper's spacing) is run with the default solver to the first impact on the right
+  wall (t = 0.30 s); from that state every solver of :data:`solver.pressure.SOLVERS` takes the
+  same steps, and the record gives its set-up and solve time per step, iterations and residual.
+  An impact is where the pressure solve is hardest (large right-hand sides, a changing free
+  surface), so a calm start would flatter the simple solvers.
+- :func:`tolerance_effect`: the dam break at l0 = 4 mm to t = 0.45 s (the first impact and the
+  run-up) with each tolerance against a 1e-10 solve: the largest and the RMS change of the P1
+  history, relative to its peak.  The same 1e-10 run on another thread count (different
+  summation order, round-off only) gives the floor below which a change says nothing about the
+  tolerance: the particle motion amplifies any perturbation.
 """
 
 import json
+import pickle
 import statistics
 import sys
 import time
@@ -109,6 +125,202 @@ def measure(l0, method="original", steps=STEPS, repeats=3, solver=None, scene_na
     return record
 
 
+#: the solver comparison: scene, spacing (m), capture time (s), steps per solver
+COMPARISON = {"scene": "dambreak", "l0": 0.0025, "capture": 0.30, "steps": 40}
+#: the tolerance study: scene, spacing (m), end (s), probe, output interval (s), tolerances
+TOLERANCES = {
+    "scene": "dambreak",
+    "l0": 0.004,
+    "end": 0.45,
+    "probe": "P1",
+    "output_interval": 0.0005,
+    "tolerances": [1e-4, 1e-6, 1e-8],
+    "reference": 1e-10,
+}
+
+
+def _timed_setup(poisson, totals):
+    """Wrap ``poisson.setup`` so that its wall time adds to ``totals["setup"]``."""
+    setup = poisson.setup
+
+    def timed(*args):
+        started = time.perf_counter()
+        setup(*args)
+        totals["setup"] += time.perf_counter() - started
+
+    poisson.setup = timed
+
+
+def _steps_from(state, name, steps):
+    """Take ``steps`` MPS steps from a pickled simulation with the pressure solver ``name``."""
+    from solver import output, pressure
+
+    sim = pickle.loads(state)
+    sim.poisson = pressure.make_solver(name, len(sim.kind))
+    totals = {"setup": 0.0}
+    _timed_setup(sim.poisson, totals)
+    timers = dict.fromkeys(output.TIMERS, 0.0)
+    t, vmax = sim.loop.t, sim.loop.vmax
+    iterations, residuals = [], []
+    for _ in range(steps):
+        dt = sim.next_dt(vmax)
+        it, residual, vmax = sim.step(t, dt, timers)
+        t += dt
+        iterations.append(it)
+        residuals.append(residual)
+    return sim, totals["setup"], timers, iterations, residuals
+
+
+def compare_solvers(scene_name=None, l0=None, capture=None, steps=None, solvers=None):
+    """One record per pressure solver: the same ``steps`` MPS steps from one captured state.
+
+    Times per step: ``setup_ms`` (aggregation / AMG hierarchy / factorisation), ``solve_ms``
+    (the iterations) and ``pressure_ms``, their sum; ``assembly_ms`` is the matrix and source
+    assembly, the same for every solver.  Each solver first takes 3 steps from the state to
+    compile its kernels.
+    """
+    import numba
+
+    from solver import pressure
+    from solver.scene import load_scene
+    from solver.simulation import Simulation
+
+    c = COMPARISON
+    scene_name = scene_name or c["scene"]
+    l0 = l0 or c["l0"]
+    capture = capture or c["capture"]
+    steps = steps or c["steps"]
+    scene = load_scene(
+        scene_name,
+        [
+            f"resolution.l0={l0}",
+            "method=original",
+            "snapshots=[]",
+            f"time.end={capture}",
+            f"time.output_interval={capture / 10:.9g}",
+        ],
+    )
+    sim = Simulation(scene)
+    sim.run()
+    state = pickle.dumps(sim)
+    particles = int(sim.not_dummy.sum())
+    tolerance = scene["pressure_solver"]["tolerance"]
+    records = []
+    for name in solvers or list(pressure.SOLVERS):
+        _steps_from(state, name, 3)
+        _, setup, timers, iterations, residuals = _steps_from(state, name, steps)
+        solve = timers["pressure_solve"]
+        records.append(
+            {
+                "table": "solver",
+                "scene": scene_name,
+                "l0": l0,
+                "t": capture,
+                "particles": particles,
+                "threads": numba.get_num_threads(),
+                "pressure_solver": name,
+                "tolerance": tolerance,
+                "steps": steps,
+                "setup_ms": 1e3 * setup / steps,
+                "solve_ms": 1e3 * solve / steps,
+                "pressure_ms": 1e3 * (setup + solve) / steps,
+                "assembly_ms": 1e3 * (timers["pressure_assembly"] - setup) / steps,
+                "iterations_per_step": float(np.mean(iterations)),
+                "max_residual": float(np.max(residuals)),
+            }
+        )
+    fastest = min(r["pressure_ms"] for r in records)
+    for r in records:
+        r["relative_cost"] = r["pressure_ms"] / fastest
+    return records
+
+
+def tolerance_effect(spec=None):
+    """One record per tolerance: the change of the probe history against the reference solve.
+
+    ``max_change`` and ``rms_change`` are ``max |p - p_ref|`` and the RMS of ``p - p_ref`` over
+    the run, both divided by the peak ``max |p_ref|``.  The record ``"floor"`` is the reference
+    tolerance again on another thread count: round-off only.
+    """
+    import numba
+
+    import solver
+    from solver.scene import load_scene
+
+    spec = {**TOLERANCES, **(spec or {})}
+
+    def history(tolerance):
+        scene = load_scene(
+            spec["scene"],
+            [
+                f"resolution.l0={spec['l0']}",
+                "method=original",
+                "snapshots=[]",
+                f"time.end={spec['end']}",
+                f"time.output_interval={spec['output_interval']}",
+                f"pressure_solver.tolerance={tolerance:g}",
+            ],
+        )
+        ds = solver.run(scene)
+        p = ds.pressure.sel(probe=spec["probe"]).values
+        return p, float(ds.pressure_iterations[1:].mean()), float(ds.attrs["wall_time_s"])
+
+    threads = numba.get_num_threads()
+    reference, ref_iterations, ref_wall = history(spec["reference"])
+    peak = float(np.max(np.abs(reference)))
+    if not peak > 0.0:
+        raise ValueError(f"probe {spec['probe']} stays at zero pressure up to t = {spec['end']} s")
+    runs = [(f"{tol:g}", tol, threads) for tol in spec["tolerances"]]
+    other = 2 if threads == 1 else 1
+    if numba.config.NUMBA_NUM_THREADS >= 2:
+        runs.append(("floor", spec["reference"], other))
+    records = []
+    for label, tol, n in [("reference", spec["reference"], threads), *runs]:
+        if label == "reference":
+            p, iterations, wall = reference, ref_iterations, ref_wall
+        else:
+            numba.set_num_threads(n)
+            p, iterations, wall = history(tol)
+            numba.set_num_threads(threads)
+        change = p - reference
+        records.append(
+            {
+                "table": "tolerance",
+                "scene": spec["scene"],
+                "l0": spec["l0"],
+                "end": spec["end"],
+                "probe": spec["probe"],
+                "run": label,
+                "tolerance": tol,
+                "threads": n,
+                "peak_pa": peak,
+                "max_change": float(np.max(np.abs(change))) / peak,
+                "rms_change": float(np.sqrt(np.mean(change**2))) / peak,
+                "iterations_per_step": iterations,
+                "wall_time_s": wall,
+            }
+        )
+    return records
+
+
+def _solver_line(record):
+    if record["table"] == "solver":
+        return (
+            f"{record['pressure_solver']:11s} l0={record['l0'] * 1000:g} mm t={record['t']:g} s "
+            f"{record['particles']} particles {record['threads']} thr: set-up "
+            f"{record['setup_ms']:7.2f} ms + solve {record['solve_ms']:7.2f} ms = "
+            f"{record['pressure_ms']:7.2f} ms/step ({record['relative_cost']:.2f}x), "
+            f"{record['iterations_per_step']:6.1f} it/step, "
+            f"residual <= {record['max_residual']:.1e}"
+        )
+    return (
+        f"tolerance {record['run']:>9s} ({record['tolerance']:g}, {record['threads']} thr): "
+        f"P1 max change {100 * record['max_change']:6.2f} % of peak, RMS "
+        f"{100 * record['rms_change']:6.3f} %, {record['iterations_per_step']:5.1f} it/step, "
+        f"{record['wall_time_s']:.1f} s"
+    )
+
+
 def _line(record):
     share = " ".join(f"{k} {100 * v:4.1f}%" for k, v in record["share"].items() if v >= 0.0005)
     sub = record.get("subflow_iterations_per_step")
@@ -128,6 +340,11 @@ def main(args):
 
     threads = [args.threads] if args.threads else [1, 2]
     threads = sorted({min(n, numba.config.NUMBA_NUM_THREADS) for n in threads})
+    if args.solvers:
+        numba.set_num_threads(max(threads))
+        for record in [*compare_solvers(), *tolerance_effect()]:
+            print(json.dumps(record) if args.json else _solver_line(record), flush=True)
+        return 0
     repeats = args.repeats if args.repeats else (2 if args.quick else 3)
     for method in METHODS:  # warm-up: compile every kernel of both methods
         measure(0.01, method, steps=5, repeats=1, solver=args.solver)

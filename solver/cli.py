@@ -142,6 +142,8 @@ def _bench(args):
 
 
 def main(argv=None):
+    from solver.pressure import SOLVERS
+
     parser = _Parser(prog="python -m solver", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run one scene and write its netCDF output")
@@ -174,8 +176,11 @@ def main(argv=None):
     bench.add_argument("--quick", action="store_true", help="fewer, coarser cases")
     bench.add_argument("--threads", type=int, help="only this thread count (default: 1 and 2)")
     bench.add_argument("--repeats", type=int, help="runs per case (default 3, --quick 2)")
+    bench.add_argument("--solver", choices=sorted(SOLVERS), help="pressure_solver.method")
     bench.add_argument(
-        "--solver", choices=["deflated_cg", "jacobi_cg"], help="pressure_solver.method"
+        "--solvers",
+        action="store_true",
+        help="compare the pressure solvers and tolerances instead (dam break)",
     )
     bench.set_defaults(func=_bench)
     args = parser.parse_args(argv)

@@ -214,19 +214,60 @@ def _cg_direction(diag, start, row_len, col, val, beta, z, p, w):
 
 
 @numba.njit(cache=True)
-def pcg_jacobi(diag, start, row_len, col, val, rhs, unknown, x, tolerance, max_iterations, work):
-    """Jacobi-preconditioned conjugate gradients, warm-started from ``x`` (solved in place).
+def _sgs_apply(diag, start, row_len, col, val, r, y, z):
+    """``z = M^-1 r`` for symmetric Gauss-Seidel, ``M = (D + L) D^-1 (D + U)``; returns ``r . z``.
 
-    Stops when ``||rhs - A x|| <= tolerance * ||rhs||``.  ``work`` is a (3, N) or (4, N) scratch
-    array.  Returns ``(iterations, relative residual)``; the residual is recomputed from ``x`` at
-    the end (and the iteration restarts from it in the rare case that the recursive residual
-    drifted).  One iteration is two parallel passes: ``x, r, z`` and then ``p, w = A p``, with
-    ``A p = A z + beta A p_old`` so that the matrix product needs no separate pass.
+    A forward sweep ``(D + L) y = r`` and a backward sweep ``(D + U) z = D y`` in particle
+    (cell) order; both are sequential, so this preconditioner runs on one thread.
+    """
+    n = diag.shape[0]
+    for i in range(n):
+        s = r[i]
+        for k in range(start[i], start[i] + row_len[i]):
+            j = col[k]
+            if j < i:
+                s -= val[k] * y[j]
+        y[i] = s / diag[i]
+    rz = 0.0
+    for i in range(n - 1, -1, -1):
+        s = diag[i] * y[i]
+        for k in range(start[i], start[i] + row_len[i]):
+            j = col[k]
+            if j > i:
+                s -= val[k] * z[j]
+        z[i] = s / diag[i]
+        rz += r[i] * z[i]
+    return rz
+
+
+@numba.njit(parallel=True, cache=True)
+def _xr_update(alpha, p, w, x, r):
+    """``x += alpha p``, ``r -= alpha w``; returns ``||r||^2``."""
+    rr = 0.0
+    for i in prange(x.shape[0]):
+        x[i] += alpha * p[i]
+        ri = r[i] - alpha * w[i]
+        r[i] = ri
+        rr += ri * ri
+    return rr
+
+
+@numba.njit(cache=True)
+def _pcg(diag, start, row_len, col, val, rhs, unknown, x, tolerance, max_iterations, work, sgs):
+    """Preconditioned CG, warm-started from ``x`` (solved in place): Jacobi, or symmetric
+    Gauss-Seidel (:func:`_sgs_apply`) when ``sgs`` is true (``work`` then has 5 rows).
+
+    Stops when ``||rhs - A x|| <= tolerance * ||rhs||``.  Returns ``(iterations, relative
+    residual)``; the residual is recomputed from ``x`` at the end (and the iteration restarts
+    from it in the rare case that the recursive residual drifted).  A Jacobi iteration is two
+    parallel passes: ``x, r, z`` and then ``p, w = A p``, with ``A p = A z + beta A p_old`` so
+    that the matrix product needs no separate pass.
     """
     r = work[0]
     p = work[1]
     w = work[2]
     z = work[3] if work.shape[0] > 3 else np.empty_like(r)
+    y = work[4] if sgs else z
     bnorm2 = _prepare(rhs, unknown, x)
     if bnorm2 == 0.0:
         x[:] = 0.0
@@ -235,19 +276,36 @@ def pcg_jacobi(diag, start, row_len, col, val, rhs, unknown, x, tolerance, max_i
     iterations = 0
     rr = _residual(diag, start, row_len, col, val, rhs, x, r)
     while rr > target and iterations < max_iterations:
-        rz = _jacobi(diag, r, z)
+        if sgs:
+            rz = _sgs_apply(diag, start, row_len, col, val, r, y, z)
+        else:
+            rz = _jacobi(diag, r, z)
         pw = _cg_direction(diag, start, row_len, col, val, 0.0, z, p, w)
         while iterations < max_iterations and pw > 0.0:
             iterations += 1
-            rr, rz_new = _cg_update(diag, rz / pw, p, w, x, r, z)
-            if rr <= target:
-                break
+            if sgs:
+                rr = _xr_update(rz / pw, p, w, x, r)
+                if rr <= target:
+                    break
+                rz_new = _sgs_apply(diag, start, row_len, col, val, r, y, z)
+            else:
+                rr, rz_new = _cg_update(diag, rz / pw, p, w, x, r, z)
+                if rr <= target:
+                    break
             pw = _cg_direction(diag, start, row_len, col, val, rz_new / rz, z, p, w)
             rz = rz_new
         rr = _residual(diag, start, row_len, col, val, rhs, x, r)
         if not pw > 0.0:
             break
     return iterations, np.sqrt(rr / bnorm2)
+
+
+@numba.njit(cache=True)
+def pcg_jacobi(diag, start, row_len, col, val, rhs, unknown, x, tolerance, max_iterations, work):
+    """Jacobi-preconditioned conjugate gradients (:func:`_pcg`); ``work`` is (3, N) or (4, N)."""
+    return _pcg(
+        diag, start, row_len, col, val, rhs, unknown, x, tolerance, max_iterations, work, False
+    )
 
 
 # -- deflation: aggregation coarse space -------------------------------------------------------
@@ -764,7 +822,158 @@ class DeflatedCG(JacobiCG):
         )
 
 
-SOLVERS = {JacobiCG.name: JacobiCG, DeflatedCG.name: DeflatedCG}
+# -- the comparison solvers (measured against the two above by ``python -m solver bench --solvers``)
+
+
+@numba.njit(cache=True)
+def pcg_sgs(diag, start, row_len, col, val, rhs, unknown, x, tolerance, max_iterations, work):
+    """CG preconditioned by symmetric Gauss-Seidel (:func:`_pcg`); ``work`` is (5, N)."""
+    return _pcg(
+        diag, start, row_len, col, val, rhs, unknown, x, tolerance, max_iterations, work, True
+    )
+
+
+class SymmetricGaussSeidelCG(JacobiCG):
+    """CG preconditioned by symmetric Gauss-Seidel sweeps in particle order (:func:`pcg_sgs`)."""
+
+    name = "sgs_cg"
+
+    def __init__(self, n):
+        self.work = np.zeros((5, n))
+
+    def solve(self, rhs, x, tolerance, max_iterations):
+        """Solve in place, warm-started from ``x``; returns (iterations, relative residual)."""
+        diag, start, row_len, col, val = self.system
+        return pcg_sgs(
+            diag, start, row_len, col, val, rhs, self.unknown, x, tolerance, max_iterations,
+            self.work,
+        )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def compact_csr(diag, start, row_len, col, val, indptr, indices, data):
+    """The system as a gap-free CSR matrix (diagonal first in each row); returns the entries."""
+    m = 0
+    for i in range(diag.shape[0]):
+        indptr[i] = m
+        indices[m] = i
+        data[m] = diag[i]
+        m += 1
+        for k in range(start[i], start[i] + row_len[i]):
+            indices[m] = col[k]
+            data[m] = val[k]
+            m += 1
+    indptr[diag.shape[0]] = m
+    return m
+
+
+class _ScipyMatrix(JacobiCG):
+    """Base of the solvers that work on a ``scipy.sparse`` copy of the system."""
+
+    def setup(self, diag, start, row_len, col, val, unknown):
+        import scipy.sparse as sp
+
+        super().setup(diag, start, row_len, col, val, unknown)
+        n = diag.shape[0]
+        size = int(start[n]) + n
+        if getattr(self, "indices", np.zeros(0)).shape[0] < size:
+            self.indptr = np.zeros(n + 1, np.int32)
+            self.indices = np.zeros(size, np.int32)
+            self.data = np.zeros(size)
+        m = compact_csr(diag, start, row_len, col, val, self.indptr, self.indices, self.data)
+        self.matrix = sp.csr_matrix(
+            (self.data[:m].copy(), self.indices[:m].copy(), self.indptr.copy()), shape=(n, n)
+        )
+        self.matrix.sort_indices()
+
+    def _finish(self, rhs, x, iterations):
+        """``(iterations, true relative residual)`` recomputed from the caller's matrix."""
+        diag, start, row_len, col, val = self.system
+        bnorm2 = float(rhs @ rhs)
+        rr = _residual(diag, start, row_len, col, val, rhs, x, self.work[0])
+        return iterations, float(np.sqrt(rr / bnorm2))
+
+
+class AmgCG(_ScipyMatrix):
+    """CG preconditioned by a smoothed-aggregation AMG V-cycle (pyamg, Bell, Olson & Schroder).
+
+    The hierarchy is reused for up to :attr:`rebuild_every` set-ups while the set of unknowns
+    stays the same (the particles move little per step; CG on the current matrix stays exact,
+    only the preconditioner is older) and rebuilt otherwise: a particle that changes between
+    free surface (an identity row, diagonal 1) and unknown (diagonal about 1e4 at l0 = 10 mm)
+    makes an older hierarchy useless (measured: 8 iterations with a fresh hierarchy, 530-660
+    with one built two steps earlier, on the dam break at 10 mm).
+    """
+
+    name = "amg_cg"
+    #: set-ups between hierarchy rebuilds (1 = rebuild every step)
+    rebuild_every = 10
+
+    def __init__(self, n):
+        super().__init__(n)
+        self.hierarchy = None
+        self.setups = 0
+
+    def setup(self, diag, start, row_len, col, val, unknown):
+        import pyamg
+
+        super().setup(diag, start, row_len, col, val, unknown)
+        if (
+            self.hierarchy is None
+            or self.setups >= self.rebuild_every
+            or not np.array_equal(unknown, self.built_for)
+        ):
+            self.hierarchy = pyamg.smoothed_aggregation_solver(self.matrix, symmetry="symmetric")
+            self.preconditioner = self.hierarchy.aspreconditioner(cycle="V")
+            self.built_for = unknown.copy()
+            self.setups = 0
+        self.setups += 1
+
+    def solve(self, rhs, x, tolerance, max_iterations):
+        """Solve in place, warm-started from ``x``; returns (iterations, relative residual)."""
+        import pyamg.krylov
+
+        if _prepare(rhs, self.unknown, x) == 0.0:
+            x[:] = 0.0
+            return 0, 0.0
+        residuals = []
+        solution, _ = pyamg.krylov.cg(
+            self.matrix,
+            rhs,
+            x0=x.copy(),
+            tol=tolerance,
+            maxiter=max_iterations,
+            M=self.preconditioner,
+            residuals=residuals,
+        )
+        x[:] = solution
+        return self._finish(rhs, x, max(len(residuals) - 1, 0))
+
+
+class DirectLU(_ScipyMatrix):
+    """Sparse direct solve: SuperLU (scipy ``splu``, COLAMD ordering) factorised at every set-up."""
+
+    name = "direct"
+
+    def setup(self, diag, start, row_len, col, val, unknown):
+        import scipy.sparse.linalg as spla
+
+        super().setup(diag, start, row_len, col, val, unknown)
+        self.factor = spla.splu(self.matrix.tocsc())
+
+    def solve(self, rhs, x, tolerance, max_iterations):
+        """Solve in place (``x`` is overwritten; no iterations); returns (0, relative residual)."""
+        if _prepare(rhs, self.unknown, x) == 0.0:
+            x[:] = 0.0
+            return 0, 0.0
+        x[:] = self.factor.solve(rhs)
+        return self._finish(rhs, x, 0)
+
+
+SOLVERS = {
+    solver.name: solver
+    for solver in (JacobiCG, DeflatedCG, SymmetricGaussSeidelCG, AmgCG, DirectLU)
+}
 
 
 def make_solver(name, n):

@@ -410,12 +410,14 @@ SCENE_SCHEMA: dict[str, Any] = _object(
             "Pressure Poisson solver.",
             {
                 "method": _enum(
-                    "Linear solver (see solver.pressure.SOLVERS); chosen by measurement. "
-                    "deflated_cg: Jacobi-PCG deflated by an aggregation coarse space (Saad, "
-                    "Yeung, Erhel & Guyomarc'h 2000), about 10x fewer iterations than "
-                    "jacobi_cg at l0 = 2 mm and 3-4x less time per step; jacobi_cg: "
-                    "Jacobi-preconditioned CG.",
-                    ["deflated_cg", "jacobi_cg"],
+                    "Linear solver (see solver.pressure.SOLVERS); chosen by measurement "
+                    "(python -m solver bench --solvers). deflated_cg: Jacobi-PCG deflated by "
+                    "an aggregation coarse space (Saad, Yeung, Erhel & Guyomarc'h 2000), about "
+                    "10x fewer iterations than jacobi_cg at l0 = 2 mm and 3-4x less time per "
+                    "step; jacobi_cg: Jacobi-preconditioned CG; sgs_cg: CG with a symmetric "
+                    "Gauss-Seidel preconditioner; amg_cg: CG with a pyamg smoothed-aggregation "
+                    "V-cycle; direct: SuperLU sparse factorisation.",
+                    ["deflated_cg", "jacobi_cg", "sgs_cg", "amg_cg", "direct"],
                     "deflated_cg",
                 ),
                 "tolerance": _number(

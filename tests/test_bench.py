@@ -39,3 +39,46 @@ def test_bench_rejects_an_unknown_solver(capsys):
     except SystemExit as exit_:
         assert exit_.code == 2
     assert "magic" in capsys.readouterr().err
+
+
+def test_solver_comparison_runs_every_solver_from_one_state():
+    from solver.pressure import SOLVERS
+
+    records = bench.compare_solvers(l0=0.02, capture=0.1, steps=3)
+    assert [r["pressure_solver"] for r in records] == list(SOLVERS)
+    tolerance = records[0]["tolerance"]
+    for r in records:
+        assert r["table"] == "solver" and r["steps"] == 3
+        assert r["max_residual"] <= tolerance and r["pressure_ms"] > 0.0
+        assert r["relative_cost"] >= 1.0
+        json.dumps(r)
+    assert min(r["relative_cost"] for r in records) == 1.0
+    by_name = {r["pressure_solver"]: r for r in records}
+    assert by_name["direct"]["iterations_per_step"] == 0.0
+    assert by_name["sgs_cg"]["iterations_per_step"] < by_name["jacobi_cg"]["iterations_per_step"]
+
+
+def test_amg_rebuilds_its_hierarchy_when_the_free_surface_changes():
+    import pickle
+
+    from solver.scene import load_scene
+    from solver.simulation import Simulation
+
+    scene = load_scene(
+        "dambreak",
+        ["resolution.l0=0.01", "snapshots=[]", "time.end=0.1", "time.output_interval=0.05"],
+    )
+    sim = Simulation(scene)
+    sim.run()
+    *_, iterations, _ = bench._steps_from(pickle.dumps(sim), "amg_cg", 6)
+    # a hierarchy kept across a change of the unknowns took 530-660 iterations here
+    assert max(iterations) <= 2 * min(iterations) + 2
+
+
+def test_tolerance_effect_compares_with_the_reference_solve():
+    records = bench.tolerance_effect({"l0": 0.02, "end": 0.3, "tolerances": [1e-2]})
+    runs = {r["run"]: r for r in records}
+    assert runs["reference"]["max_change"] == 0.0 and runs["reference"]["peak_pa"] > 0.0
+    loose = runs["0.01"]
+    assert loose["max_change"] > 0.0 and loose["rms_change"] <= loose["max_change"]
+    assert loose["iterations_per_step"] < runs["reference"]["iterations_per_step"]

@@ -143,7 +143,8 @@ def test_solver_matches_direct_solve(method):
     solver.setup(diag, start, row_len, col, val, unknown)
     x = rng.normal(size=len(diag))  # a poor start, non-zero on the identity rows too
     iterations, residual = solver.solve(rhs, x, 1e-12, 1000)
-    assert residual <= 1e-12 and iterations > 0
+    assert residual <= 1e-12
+    assert iterations > 0 or method == "direct"  # a direct solve has no iterations
     # the reported residual is the true one
     assert residual == pytest.approx(_relative_residual(a, rhs, x), rel=0.01, abs=1e-15)
     assert np.allclose(x, spla.spsolve(a.tocsc(), rhs), rtol=1e-8, atol=1e-10)

@@ -26,7 +26,17 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
 
-PACKAGES = ["numpy", "numba", "scipy", "xarray", "netCDF4", "pandas", "matplotlib", "snakemake"]
+PACKAGES = [
+    "numpy",
+    "numba",
+    "scipy",
+    "pyamg",
+    "xarray",
+    "netCDF4",
+    "pandas",
+    "matplotlib",
+    "snakemake",
+]
 
 
 @dataclass
@@ -160,6 +170,116 @@ def write_pdf(sections: list[Section], title: str, path: str | Path) -> None:
         info["Title"] = title
 
 
+#: particle-steps/s targets at l0 = 2.5 mm on the 2-core machine (performance issue, sec. 2)
+THROUGHPUT_TARGETS = {"original": 1.0e6, "subflow": 6.0e5}
+
+
+def read_bench(paths) -> dict[str, pd.DataFrame]:
+    """The benchmark records (``python -m solver bench --json`` lines) as tables.
+
+    ``throughput`` from ``bench --quick``, ``solver`` and ``tolerance`` from ``bench --solvers``.
+    """
+    import json
+
+    records = []
+    for path in paths:
+        with open(path, encoding="utf-8") as stream:
+            records += [json.loads(line) for line in stream if line.strip()]
+    tables = {}
+    for name in ("throughput", "solver", "tolerance"):
+        rows = [r for r in records if r.get("table", "throughput") == name]
+        tables[name] = pd.DataFrame(rows)
+    return tables
+
+
+def _bench_tables(perf: Section, bench: dict[str, pd.DataFrame] | None) -> None:
+    """The benchmark part of the performance section (or a plain note that it did not run)."""
+    if bench is None:
+        perf.paragraphs.append(
+            "MISSING: this variant does not run the benchmark (config key benchmark: false). "
+            "`snakemake -j2 results/bench/bench.jsonl results/bench/solvers.jsonl` runs it; "
+            "`python -m solver bench` prints the same figures."
+        )
+        return
+    throughput = bench["throughput"]
+    if len(throughput):
+        t = throughput.assign(
+            l0_mm=1000 * throughput["l0"],
+            kB_per_particle=throughput["bytes_per_particle"] / 1024,
+            target=throughput["method"].map(THROUGHPUT_TARGETS),
+        )
+        at_paper = np.isclose(t["l0_mm"], 2.5)
+        t["target"] = t["target"].where(at_paper)
+        t["meets_target"] = (t["particle_steps_per_s"] >= t["target"]).where(at_paper)
+        columns = ["method", "pressure_solver", "l0_mm", "particles", "threads"]
+        columns += ["particle_steps_per_s", "target", "meets_target"]
+        columns += ["pressure_iterations_per_step", "kB_per_particle"]
+        if "subflow_iterations_per_step" in t:
+            columns.insert(-1, "subflow_iterations_per_step")
+        perf.paragraphs.append(
+            "Benchmark (python -m solver bench --quick, run by the workflow on 2 cores while no "
+            "other job runs): particle-steps per second of the T = 1.3 s sloshing tank from rest "
+            "(the calm phase), median of the repeats; targets at l0 = 2.5 mm: 1e6 for original, "
+            "6e5 for subflow."
+        )
+        perf.tables.append(("Benchmark", t[columns]))
+    solvers = bench["solver"]
+    if len(solvers):
+        first = solvers.iloc[0]
+        perf.paragraphs.append(
+            f"Pressure-solver comparison (python -m solver bench --solvers): the {first['scene']}"
+            f" scene at l0 = {1000 * first['l0']:g} mm ({first['particles']} particles) is run to "
+            f"t = {first['t']:g} s (the first impact); from that state every solver takes the "
+            f"same {first['steps']} steps at tolerance {first['tolerance']:g} on "
+            f"{first['threads']} threads. set-up: aggregation, AMG hierarchy or factorisation; "
+            "pressure_ms = set-up + solve per step; relative_cost against the fastest."
+        )
+        perf.tables.append(
+            (
+                "Pressure solvers",
+                solvers[
+                    [
+                        "pressure_solver",
+                        "setup_ms",
+                        "solve_ms",
+                        "pressure_ms",
+                        "relative_cost",
+                        "iterations_per_step",
+                        "max_residual",
+                    ]
+                ],
+            )
+        )
+    tolerance = bench["tolerance"]
+    if len(tolerance):
+        first = tolerance.iloc[0]
+        perf.paragraphs.append(
+            f"Solver tolerance against a 1e-10 solve: the {first['scene']} scene at l0 = "
+            f"{1000 * first['l0']:g} mm to t = {first['end']:g} s; max_change and rms_change are "
+            f"the largest and the RMS change of the {first['probe']} history relative to its "
+            f"peak ({first['peak_pa']:.0f} Pa). The run 'floor' repeats the 1e-10 solve on "
+            "another thread count: its change is round-off amplified by the particle motion, "
+            "the level below which a change says nothing about the tolerance. Criterion: "
+            "change below 0.5 % of the peak."
+        )
+        perf.tables.append(
+            (
+                "Tolerance",
+                tolerance[
+                    [
+                        "run",
+                        "tolerance",
+                        "threads",
+                        "max_change",
+                        "rms_change",
+                        "iterations_per_step",
+                        "wall_time_s",
+                    ]
+                ],
+            )
+        )
+
+
 def _scene_periods(spec: dict) -> tuple[float, float] | None:
     """(forcing periods of the scene file, ramp periods of the case) of a sloshing case."""
     from solver.scene import load_scene
@@ -178,10 +298,12 @@ def build_sections(
     study_name: str,
     sha: str,
     regression_text: str,
+    bench: dict[str, pd.DataFrame] | None = None,
 ) -> list[Section]:
     """The report's sections from the study tables (``runs``, ``convergence``,
     ``work_precision``, ``stability``, ``peaks``, ``regression``), the figure PNGs by stem,
-    and the study variant's configuration."""
+    the study variant's configuration and the benchmark tables (:func:`read_bench`, None when
+    the variant does not run it)."""
     from solver.analysis.experiments import find_measured_series
 
     runs = tables["runs"]
@@ -263,6 +385,7 @@ def build_sections(
         f"Total solver job time of the study: {runs['job_wall_s'].sum():.0f} s (summed over "
         "jobs; the wall time of a -j2 run is about half of it when two jobs fit the cores)."
     )
+    _bench_tables(perf, bench)
 
     dam = Section("Dam break")
     for stem, caption in (

@@ -34,6 +34,12 @@ $defs:
         type: integer
         minimum: 1
         description: numba threads per solver job.
+      benchmark:
+        type: boolean
+        default: false
+        description: >-
+          Run `python -m solver bench --quick` and `bench --solvers` (results/bench/) and put
+          their tables in the report's performance section.
       cases:
         type: object
         minProperties: 1

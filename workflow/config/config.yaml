@@ -99,6 +99,7 @@ variants:
       2.5 and 1.25 mm, the dam break down to 2 mm.
     methods: [original, subflow]
     threads: 4
+    benchmark: true
     cases:
       dambreak:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [8, 4, 2], end: 1.0,

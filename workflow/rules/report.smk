@@ -10,6 +10,12 @@ rule study_report:
         peaks="reports/data/peaks.csv",
         regression="reports/data/peak_regression.csv",
         figures=expand("reports/figures/{stem}.png", stem=FIGURES),
+        # the benchmark tables, in the variants that run it (config key `benchmark`)
+        bench=(
+            ["results/bench/bench.jsonl", "results/bench/solvers.jsonl"]
+            if VARIANT.get("benchmark", False)
+            else []
+        ),
     output:
         html=report("reports/study.html", caption="../report/study.rst", category="Report"),
         pdf="reports/study.pdf",

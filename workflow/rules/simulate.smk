@@ -36,3 +36,18 @@ rule bench:
         "results/bench/bench.log",
     shell:
         "python -m solver bench --quick --json > {output} 2> {log}"
+
+
+rule bench_solvers:
+    # the pressure-solver comparison and the tolerance study (solver.bench.compare_solvers,
+    # solver.bench.tolerance_effect)
+    output:
+        "results/bench/solvers.jsonl",
+    threads: 2
+    resources:
+        runtime=30,
+        mem_mb=4000,
+    log:
+        "results/bench/solvers.log",
+    shell:
+        "python -m solver bench --solvers --threads {threads} --json > {output} 2> {log}"

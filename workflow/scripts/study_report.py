@@ -13,9 +13,10 @@ tables = {
     for name in ("runs", "convergence", "work_precision", "stability", "peaks", "regression")
 }
 figures = {Path(png).stem: png for png in sm.input.figures}
+bench = report.read_bench(sm.input.bench) if sm.input.bench else None
 regression_text = study.regression_report(tables["regression"])
 sections = report.build_sections(
-    tables, figures, sm.params.variant, sm.params.study, git_revision(), regression_text
+    tables, figures, sm.params.variant, sm.params.study, git_revision(), regression_text, bench
 )
 title = f"Sloshing MPS study ({sm.params.study})"
 report.write_html(sections, title, sm.output.html)
