@@ -109,6 +109,14 @@ def runtime_minutes(wildcards, threads):
     return max(5, int(math.ceil(3 * particles * steps / rate / 60)))
 
 
+def cost_priority(wildcards):
+    """Scheduling priority: the estimated cost (million particle-steps; the sub-flow about
+    twice), so that the longest runs start first and do not end a `-j2` study on one core."""
+    particles, steps = _estimated_particle_steps(case_of(wildcards), float(wildcards.l0))
+    factor = 2.0 if wildcards.method == "subflow" else 1.0
+    return round(factor * particles * steps / 1e6, 3)
+
+
 def mem_mb(wildcards):
     """Memory (MB): the Python process plus ~2 kB per particle and the output samples."""
     particles, _ = _estimated_particle_steps(case_of(wildcards), float(wildcards.l0))

@@ -14,6 +14,7 @@ rule simulate:
         case=lambda wildcards: case_of(wildcards),
         checkpoint_interval=config["checkpoint_interval"],
     threads: THREADS
+    priority: cost_priority
     resources:
         runtime=runtime_minutes,
         mem_mb=mem_mb,
