@@ -29,10 +29,12 @@ idle machine: numba's threads share the two cores with anything else that runs.
   An impact is where the pressure solve is hardest (large right-hand sides, a changing free
   surface), so a calm start would flatter the simple solvers.
 - :func:`tolerance_effect`: the dam break at l0 = 4 mm to t = 0.45 s (the first impact and the
-  run-up) with each tolerance against a 1e-10 solve: the largest and the RMS change of the P1
-  history, relative to its peak.  The same 1e-10 run on another thread count (different
-  summation order, round-off only) gives the floor below which a change says nothing about the
-  tolerance: the particle motion amplifies any perturbation.
+  run-up), each tolerance against a 1e-10 solve.  Same state: every step of the impact window
+  is solved again at the tolerance, and the P1 change is taken relative to the P1 peak; this
+  is the tolerance's own effect.  History: whole runs at each tolerance; the same 1e-10 run on
+  another thread count (a different summation order, round-off only) shows that the particle
+  motion amplifies any perturbation to changes of tens of per cent of the peak, so a history
+  comparison cannot tell tolerances apart.
 """
 
 import json
@@ -127,14 +129,16 @@ def measure(l0, method="original", steps=STEPS, repeats=3, solver=None, scene_na
 
 #: the solver comparison: scene, spacing (m), capture time (s), steps per solver
 COMPARISON = {"scene": "dambreak", "l0": 0.0025, "capture": 0.30, "steps": 40}
-#: the tolerance study: scene, spacing (m), end (s), probe, output interval (s), tolerances
+#: the tolerance study: scene, spacing (m), end (s), probe, output interval (s), the window of
+#: the same-state comparison (from the first impact on the right wall, t = 0.25 s, to the end)
 TOLERANCES = {
     "scene": "dambreak",
     "l0": 0.004,
     "end": 0.45,
     "probe": "P1",
     "output_interval": 0.0005,
-    "tolerances": [1e-4, 1e-6, 1e-8],
+    "window_start": 0.25,
+    "tolerances": [1e-2, 1e-3, 1e-4, 1e-6, 1e-8],
     "reference": 1e-10,
 }
 
@@ -235,33 +239,100 @@ def compare_solvers(scene_name=None, l0=None, capture=None, steps=None, solvers=
     return records
 
 
-def tolerance_effect(spec=None):
-    """One record per tolerance: the change of the probe history against the reference solve.
+def _same_state_changes(spec, tolerances):
+    """Per tolerance, the P1 change of each step's solve against the reference solve.
 
-    ``max_change`` and ``rms_change`` are ``max |p - p_ref|`` and the RMS of ``p - p_ref`` over
-    the run, both divided by the peak ``max |p_ref|``.  The record ``"floor"`` is the reference
-    tolerance again on another thread count: round-off only.
+    The run itself solves at the reference tolerance; after every step of the window
+    ``[window_start, end]`` the same system (matrix, right-hand side, and the previous step's
+    pressure as the warm start, as in the run) is solved again at each tolerance and the probe
+    pressure of that solution is compared with the run's.  Returns ``{tolerance: (max, rms,
+    iterations)}`` with max and RMS of ``|p - p_ref|`` over the steps, and the peak of
+    ``|p_ref|`` under the key ``"peak"``.
+    """
+    from solver import guards, output
+    from solver.simulation import Simulation
+
+    sim = Simulation(_tolerance_scene(spec, spec["reference"]))
+    sim._start()
+    timers = dict.fromkeys(output.TIMERS, 0.0)
+    t, vmax = 0.0, 0.0
+    reference = np.zeros((1, len(sim.probe_x)))
+    trial = np.zeros_like(reference)
+    column = list(sim.scene["probes"]).index(spec["probe"])
+    changes = {tol: [] for tol in tolerances}
+    iterations = {tol: [] for tol in tolerances}
+    peak = 0.0
+    clip = sim.scene["mps"]["clip_negative_pressure"]
+    while t < spec["end"]:
+        dt = sim.next_dt(vmax)
+        previous = sim.pressure.copy()
+        rebuilds = sim.rebuilds
+        _, _, vmax = sim.step(t, dt, timers)
+        t += dt
+        if vmax > sim.speed_cap:  # as the run loop does
+            guards.limit_speed(sim.velocity, sim.kind, sim.speed_cap)
+            vmax = sim.speed_cap
+        if t < spec["window_start"] or sim.rebuilds != rebuilds:  # a rebuild reorders
+            continue
+        sim.probe_values(reference)
+        peak = max(peak, abs(float(reference[0, column])))
+        solved = sim.pressure
+        for tol in tolerances:
+            x = previous.copy()
+            it, _ = sim.poisson.solve(
+                sim.rhs, x, tol, sim.scene["pressure_solver"]["max_iterations"]
+            )
+            if clip:
+                np.maximum(x, 0.0, out=x)
+            sim.pressure = x
+            sim.probe_values(trial)
+            sim.pressure = solved
+            changes[tol].append(float(trial[0, column] - reference[0, column]))
+            iterations[tol].append(it)
+    out = {"peak": peak}
+    for tol in tolerances:
+        c = np.abs(np.array(changes[tol]))
+        out[tol] = (float(c.max()), float(np.sqrt(np.mean(c**2))), float(np.mean(iterations[tol])))
+    return out
+
+
+def _tolerance_scene(spec, tolerance):
+    from solver.scene import load_scene
+
+    return load_scene(
+        spec["scene"],
+        [
+            f"resolution.l0={spec['l0']}",
+            "method=original",
+            "snapshots=[]",
+            f"time.end={spec['end']}",
+            f"time.output_interval={spec['output_interval']}",
+            f"pressure_solver.tolerance={tolerance:g}",
+        ],
+    )
+
+
+def tolerance_effect(spec=None):
+    """One record per tolerance: its effect on the probe pressure against the reference solve.
+
+    ``same_state_max`` / ``same_state_rms``: the change of the probe pressure when the same
+    system of a step is solved at the tolerance instead of the reference tolerance, over the
+    steps of the window (:func:`_same_state_changes`), relative to the probe's peak there.  This
+    is the tolerance's own effect, the one the criterion (below 0.5 % of the peak) applies to.
+    ``history_max`` / ``history_rms``: the change of the whole probe history of a separate run at
+    that tolerance, relative to the peak of the reference history.  The record ``"floor"`` is
+    the reference tolerance again on another thread count (a different summation order): its
+    history change is round-off amplified by the particle motion, so a history change at or
+    below it says nothing about the tolerance.
     """
     import numba
 
     import solver
-    from solver.scene import load_scene
 
     spec = {**TOLERANCES, **(spec or {})}
 
     def history(tolerance):
-        scene = load_scene(
-            spec["scene"],
-            [
-                f"resolution.l0={spec['l0']}",
-                "method=original",
-                "snapshots=[]",
-                f"time.end={spec['end']}",
-                f"time.output_interval={spec['output_interval']}",
-                f"pressure_solver.tolerance={tolerance:g}",
-            ],
-        )
-        ds = solver.run(scene)
+        ds = solver.run(_tolerance_scene(spec, tolerance))
         p = ds.pressure.sel(probe=spec["probe"]).values
         return p, float(ds.pressure_iterations[1:].mean()), float(ds.attrs["wall_time_s"])
 
@@ -270,10 +341,10 @@ def tolerance_effect(spec=None):
     peak = float(np.max(np.abs(reference)))
     if not peak > 0.0:
         raise ValueError(f"probe {spec['probe']} stays at zero pressure up to t = {spec['end']} s")
+    same = _same_state_changes(spec, spec["tolerances"])
     runs = [(f"{tol:g}", tol, threads) for tol in spec["tolerances"]]
-    other = 2 if threads == 1 else 1
     if numba.config.NUMBA_NUM_THREADS >= 2:
-        runs.append(("floor", spec["reference"], other))
+        runs.append(("floor", spec["reference"], 2 if threads == 1 else 1))
     records = []
     for label, tol, n in [("reference", spec["reference"], threads), *runs]:
         if label == "reference":
@@ -283,19 +354,25 @@ def tolerance_effect(spec=None):
             p, iterations, wall = history(tol)
             numba.set_num_threads(threads)
         change = p - reference
+        same_max, same_rms = (0.0, 0.0) if label == "reference" else (np.nan, np.nan)
+        if label not in ("reference", "floor"):
+            same_max, same_rms = same[tol][0] / same["peak"], same[tol][1] / same["peak"]
         records.append(
             {
                 "table": "tolerance",
                 "scene": spec["scene"],
                 "l0": spec["l0"],
+                "window": [spec["window_start"], spec["end"]],
                 "end": spec["end"],
                 "probe": spec["probe"],
                 "run": label,
                 "tolerance": tol,
                 "threads": n,
                 "peak_pa": peak,
-                "max_change": float(np.max(np.abs(change))) / peak,
-                "rms_change": float(np.sqrt(np.mean(change**2))) / peak,
+                "same_state_max": same_max,
+                "same_state_rms": same_rms,
+                "history_max": float(np.max(np.abs(change))) / peak,
+                "history_rms": float(np.sqrt(np.mean(change**2))) / peak,
                 "iterations_per_step": iterations,
                 "wall_time_s": wall,
             }
@@ -315,9 +392,10 @@ def _solver_line(record):
         )
     return (
         f"tolerance {record['run']:>9s} ({record['tolerance']:g}, {record['threads']} thr): "
-        f"P1 max change {100 * record['max_change']:6.2f} % of peak, RMS "
-        f"{100 * record['rms_change']:6.3f} %, {record['iterations_per_step']:5.1f} it/step, "
-        f"{record['wall_time_s']:.1f} s"
+        f"{record['probe']} change, same state: max {100 * record['same_state_max']:6.3f} % "
+        f"RMS {100 * record['same_state_rms']:6.3f} % of peak; history: max "
+        f"{100 * record['history_max']:6.2f} % RMS {100 * record['history_rms']:6.2f} %; "
+        f"{record['iterations_per_step']:5.1f} it/step, {record['wall_time_s']:.1f} s"
     )
 
 

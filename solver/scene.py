@@ -421,7 +421,13 @@ SCENE_SCHEMA: dict[str, Any] = _object(
                     "deflated_cg",
                 ),
                 "tolerance": _number(
-                    "Relative residual tolerance; project default.",
+                    "Relative residual tolerance, checked against its effect on P1 (python -m "
+                    "solver bench --solvers): re-solving every step of the 4 mm dam-break "
+                    "impact at 1e-8 instead of 1e-10 changes P1 by under 0.0001 % of its peak "
+                    "(1e-4: 0.013 %, 1e-3: 0.09 %, 1e-2: 1.5 %; the criterion is 0.5 %). "
+                    "Looser is not the default: at 1e-5 the hydrostatic slope of the 4 s "
+                    "still-water mean pressure is 3.9 % off (1.0 % at 1e-8; "
+                    "tests/test_hydrostatic.py allows 2 %).",
                     exclusiveMinimum=0,
                     exclusiveMaximum=1,
                     default=1.0e-8,

@@ -76,9 +76,16 @@ def test_amg_rebuilds_its_hierarchy_when_the_free_surface_changes():
 
 
 def test_tolerance_effect_compares_with_the_reference_solve():
-    records = bench.tolerance_effect({"l0": 0.02, "end": 0.3, "tolerances": [1e-2]})
+    spec = {"l0": 0.02, "end": 0.3, "window_start": 0.2, "tolerances": [1e-1, 1e-4]}
+    records = bench.tolerance_effect(spec)
     runs = {r["run"]: r for r in records}
-    assert runs["reference"]["max_change"] == 0.0 and runs["reference"]["peak_pa"] > 0.0
-    loose = runs["0.01"]
-    assert loose["max_change"] > 0.0 and loose["rms_change"] <= loose["max_change"]
-    assert loose["iterations_per_step"] < runs["reference"]["iterations_per_step"]
+    reference = runs["reference"]
+    assert reference["history_max"] == 0.0 and reference["same_state_max"] == 0.0
+    assert reference["peak_pa"] > 0.0
+    loose, tight = runs["0.1"], runs["0.0001"]
+    for r in (loose, tight):
+        assert 0.0 < r["same_state_rms"] <= r["same_state_max"]
+        assert r["history_rms"] <= r["history_max"]
+    # the tolerance's own effect shrinks as the tolerance tightens
+    assert tight["same_state_max"] < loose["same_state_max"]
+    assert loose["iterations_per_step"] < reference["iterations_per_step"]

@@ -61,8 +61,11 @@ def test_bench_tables_mark_the_targets_at_the_paper_spacing(tmp_path):
         "run": "1e-06",
         "tolerance": 1e-6,
         "threads": 2,
-        "max_change": 0.01,
-        "rms_change": 0.001,
+        "window": [0.25, 0.45],
+        "same_state_max": 0.001,
+        "same_state_rms": 0.0001,
+        "history_max": 0.5,
+        "history_rms": 0.1,
         "iterations_per_step": 9.0,
         "wall_time_s": 20.0,
     }

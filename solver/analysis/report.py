@@ -253,14 +253,17 @@ def _bench_tables(perf: Section, bench: dict[str, pd.DataFrame] | None) -> None:
     tolerance = bench["tolerance"]
     if len(tolerance):
         first = tolerance.iloc[0]
+        start, end = first["window"]
         perf.paragraphs.append(
             f"Solver tolerance against a 1e-10 solve: the {first['scene']} scene at l0 = "
-            f"{1000 * first['l0']:g} mm to t = {first['end']:g} s; max_change and rms_change are "
-            f"the largest and the RMS change of the {first['probe']} history relative to its "
-            f"peak ({first['peak_pa']:.0f} Pa). The run 'floor' repeats the 1e-10 solve on "
-            "another thread count: its change is round-off amplified by the particle motion, "
-            "the level below which a change says nothing about the tolerance. Criterion: "
-            "change below 0.5 % of the peak."
+            f"{1000 * first['l0']:g} mm. same_state_max / same_state_rms: every step from "
+            f"t = {start:g} to {end:g} s (the impact) solved again at the tolerance from the "
+            f"same state; the largest and the RMS change of {first['probe']}, relative to its "
+            "peak there. This is the tolerance's own effect; the criterion is a change below "
+            "0.5 % of the peak. history_max / history_rms: whole runs at each tolerance against "
+            f"the 1e-10 run (peak {first['peak_pa']:.0f} Pa); the run 'floor' repeats the "
+            "1e-10 run on another thread count, so its change is round-off amplified by the "
+            "particle motion: history changes at that level cannot tell tolerances apart."
         )
         perf.tables.append(
             (
@@ -270,8 +273,10 @@ def _bench_tables(perf: Section, bench: dict[str, pd.DataFrame] | None) -> None:
                         "run",
                         "tolerance",
                         "threads",
-                        "max_change",
-                        "rms_change",
+                        "same_state_max",
+                        "same_state_rms",
+                        "history_max",
+                        "history_rms",
                         "iterations_per_step",
                         "wall_time_s",
                     ]
