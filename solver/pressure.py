@@ -662,8 +662,9 @@ def mps_source(number_density, unknown, n0, density, dt, relaxation, out):
 class JacobiCG:
     """Jacobi-preconditioned CG on the assembled system; set up once, solve any right-hand side.
 
-    The object keeps references to the CSR arrays passed to :meth:`setup`, so the MPS solve
-    (eq. 6) and the sub-flow solve (eq. 10) of the same step share one matrix and one set-up.
+    The object keeps references to the CSR arrays passed to :meth:`setup`; every set-up replaces
+    the previous one, so the MPS solve (eq. 6) and then the sub-flow solve (eq. 10) of a step use
+    one object and one set of work arrays in turn.
     """
 
     name = "jacobi_cg"

@@ -117,7 +117,6 @@ class Simulation:
             self.row_len_ale = np.zeros(n, np.int64)
             self.col_ale = np.zeros(0, np.int32)
             self.val_ale = np.zeros(0)
-            self.poisson_ale = pressure.make_solver(scene["pressure_solver"]["method"], n)
             self.permuted += [
                 "velocity_ale",
                 "pressure_ale",
@@ -155,8 +154,9 @@ class Simulation:
     def solve_pressure(self, dt, timers):
         """Number density at r*, free surface, the Poisson matrix and eq. (6).
 
-        Returns (iterations, residual).  The assembled matrix stays set up in ``self.poisson`` for
-        the sub-flow solve of the same step.
+        Returns (iterations, residual).  The sub-flow solve of the same step (eq. 10, at r^n and
+        with its own free-surface set, so a different matrix) then sets up the same solver
+        object, ``self.poisson``, anew.
         """
         lat = self.lattice
         m = self.scene["mps"]
@@ -353,10 +353,12 @@ class Simulation:
             self.col_ale,
             self.val_ale,
         )
-        self.poisson_ale.setup(
+        # the MPS solve of this step is done, so its solver object (work space, aggregation
+        # buffers) serves eq. (10) too: one set of buffers, not two (1.4 kB per particle less)
+        self.poisson.setup(
             self.diag_ale, self.start, self.row_len_ale, self.col_ale, self.val_ale, unknown
         )
-        self.subflow_iterations, self.subflow_residual = self.poisson_ale.solve(
+        self.subflow_iterations, self.subflow_residual = self.poisson.solve(
             self.rhs_ale, self.pressure_ale, ps["tolerance"], ps["max_iterations"]
         )
         if sf["clip_negative_pressure"]:
