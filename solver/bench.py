@@ -155,6 +155,19 @@ def _timed_setup(poisson, totals):
     poisson.setup = timed
 
 
+def _advance(sim, t, vmax, timers):
+    """One MPS step as the run loop takes it (time step, step, speed cap); returns
+    ``(t, vmax, iterations, residual)``."""
+    from solver import guards
+
+    dt = sim.next_dt(vmax)
+    iterations, residual, vmax = sim.step(t, dt, timers)
+    if vmax > sim.speed_cap:
+        guards.limit_speed(sim.velocity, sim.kind, sim.speed_cap)
+        vmax = sim.speed_cap
+    return t + dt, vmax, iterations, residual
+
+
 def _steps_from(state, name, steps):
     """Take ``steps`` MPS steps from a pickled simulation with the pressure solver ``name``."""
     from solver import output, pressure
@@ -167,9 +180,7 @@ def _steps_from(state, name, steps):
     t, vmax = sim.loop.t, sim.loop.vmax
     iterations, residuals = [], []
     for _ in range(steps):
-        dt = sim.next_dt(vmax)
-        it, residual, vmax = sim.step(t, dt, timers)
-        t += dt
+        t, vmax, it, residual = _advance(sim, t, vmax, timers)
         iterations.append(it)
         residuals.append(residual)
     return sim, totals["setup"], timers, iterations, residuals
@@ -249,7 +260,7 @@ def _same_state_changes(spec, tolerances):
     iterations)}`` with max and RMS of ``|p - p_ref|`` over the steps, and the peak of
     ``|p_ref|`` under the key ``"peak"``.
     """
-    from solver import guards, output
+    from solver import output
     from solver.simulation import Simulation
 
     sim = Simulation(_tolerance_scene(spec, spec["reference"]))
@@ -264,14 +275,9 @@ def _same_state_changes(spec, tolerances):
     peak = 0.0
     clip = sim.scene["mps"]["clip_negative_pressure"]
     while t < spec["end"]:
-        dt = sim.next_dt(vmax)
         previous = sim.pressure.copy()
         rebuilds = sim.rebuilds
-        _, _, vmax = sim.step(t, dt, timers)
-        t += dt
-        if vmax > sim.speed_cap:  # as the run loop does
-            guards.limit_speed(sim.velocity, sim.kind, sim.speed_cap)
-            vmax = sim.speed_cap
+        t, vmax, _, _ = _advance(sim, t, vmax, timers)
         if t < spec["window_start"] or sim.rebuilds != rebuilds:  # a rebuild reorders
             continue
         sim.probe_values(reference)

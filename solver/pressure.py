@@ -22,12 +22,15 @@ Solvers (``pressure_solver.method``, :data:`SOLVERS`), chosen by measurement: ``
 (default) deflates Jacobi-PCG by an aggregation coarse space built from the matrix at every
 set-up: at l0 = 2 mm the dam break needs 16 iterations per step instead of about 170 at
 tolerance 1e-8, and the set-up costs about as much as five matrix products.  ``jacobi_cg`` is
-plain Jacobi-PCG.  Both warm-start from the previous pressure, keep identity rows identity,
-serve any number of right-hand sides per set-up and report the true relative residual
-``||b - A x|| / ||b||`` recomputed from the caller's matrix.  A CG iteration is two parallel
-passes (the update of ``x, r, z``, then the new direction ``p`` with ``A p = A z + beta A p_old``
-in the same pass as the matrix product), which keeps the number of thread synchronisations low
-on a shared 2-core machine.
+plain Jacobi-PCG; ``sgs_cg`` (symmetric Gauss-Seidel preconditioner), ``amg_cg`` (pyamg
+smoothed aggregation) and ``direct`` (SuperLU) are the alternatives ``python -m solver bench
+--solvers`` measures against them (at a 2.5 mm dam-break impact, per step: deflated 19.7 ms,
+Jacobi 46.8, AMG 110, SGS 122, direct 356).  The CG solvers warm-start from the previous
+pressure; all keep identity rows identity, serve any number of right-hand sides per set-up and
+report the true relative residual ``||b - A x|| / ||b||`` recomputed from the caller's matrix.
+A CG iteration is two parallel passes (the update of ``x, r, z``, then the new direction
+``p`` with ``A p = A z + beta A p_old`` in the same pass as the matrix product), which keeps the
+number of thread synchronisations low on a shared 2-core machine.
 """
 
 import numba
