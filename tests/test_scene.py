@@ -569,3 +569,11 @@ def test_mutations_give_valid_scene_or_one_line_error(data):
     else:
         assert isinstance(scene, dict)
         json.loads(scene_json(scene))
+
+
+def test_pressure_solver_choices_are_the_implemented_solvers():
+    # the schema lists the names without importing the numba kernels; it must not drift
+    from solver.pressure import SOLVERS
+
+    method = SCENE_SCHEMA["properties"]["pressure_solver"]["properties"]["method"]
+    assert set(method["enum"]) == set(SOLVERS)
