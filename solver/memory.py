@@ -8,8 +8,9 @@ microseconds instead of exhausting the machine):
 - per particle: the neighbour list within ``re_max + skin`` (about 64 candidates at the default
   radii, index + matrix column + matrix value), the state and scratch arrays and the pressure
   solver's work space.  Measured with ``tracemalloc`` over a 0.02 s dam break at l0 = 2 mm
-  (14,658 particles): 3.5 kB per particle for ``original``, 6.4 kB for ``subflow``; the guard
-  uses 4 kB and 7 kB, scaled by the neighbour-list size for other radii;
+  (14,658 particles): 1.59 kB per particle for ``original``, 1.67 kB for ``subflow`` (the two
+  pressure solves share one matrix and one solver); the guard uses 2 kB and 2.5 kB, scaled by
+  the neighbour-list size for other radii;
 - the recorder: output samples x (probes + gauges + diagnostics) and the snapshots
   (fluid particles x 6 fields), 8 bytes each.
 
@@ -21,7 +22,7 @@ import math
 from solver.schema import ConfigError
 
 #: bytes per particle at the default radii (see the module docstring)
-BYTES_PER_PARTICLE = {"original": 4096, "subflow": 7168}
+BYTES_PER_PARTICLE = {"original": 2048, "subflow": 2560}
 #: candidates in the neighbour list at the default radii (4.0 + 0.5) l0
 DEFAULT_CANDIDATES = math.pi * 4.5**2
 #: fixed share: interpreter, numba, compiled kernels (RSS of a small run: about 270 MB)

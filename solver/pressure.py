@@ -380,20 +380,61 @@ def aggregate(start, row_len, col, val, unknown, theta, agg, seed):
 
 
 @numba.njit(parallel=True, cache=True)
-def _coarse_rows(diag, start, row_len, col, val, agg, sp_len, sp_col, sp_val, marker):
-    """Rows of ``A Z`` (``Z`` the aggregate indicator matrix): the distinct aggregates per row.
-
-    Row ``i`` goes to the slots from ``start[i] + i`` (room for ``row_len[i] + 1`` entries) of
-    ``sp_col``/``sp_val``.  ``marker`` is a (threads, n_aggregates) scratch holding -1: during a
-    row, ``marker[t, c]`` is the slot of aggregate ``c`` in the row of thread ``t``.
-    """
-    for i in prange(diag.shape[0]):
+def _coarse_count(start, row_len, col, agg, marker, az_len):
+    """Entries of each row of ``A Z`` (``Z`` the aggregate indicator matrix): the distinct
+    aggregates among the particle and its matrix neighbours.  Returns True if every row has
+    that many unused slots after its ``A`` entries (up to ``start[i + 1]``), so that ``A Z`` can
+    be stored there.  ``marker`` is a (threads, n_aggregates) scratch holding -1, left so."""
+    short = 0
+    for i in prange(row_len.shape[0]):
         mk = marker[numba.get_thread_id()]
-        base = start[i] + i
         m = 0
         if agg[i] >= 0:
-            sp_col[base] = agg[i]
-            sp_val[base] = diag[i]
+            mk[agg[i]] = 0
+            m = 1
+        for k in range(start[i], start[i] + row_len[i]):
+            c = agg[col[k]]
+            if c >= 0 and mk[c] < 0:
+                mk[c] = 0
+                m += 1
+        if agg[i] >= 0:
+            mk[agg[i]] = -1
+        for k in range(start[i], start[i] + row_len[i]):
+            c = agg[col[k]]
+            if c >= 0:
+                mk[c] = -1
+        az_len[i] = m
+        if start[i] + row_len[i] + m > start[i + 1]:
+            short += 1
+    return short == 0
+
+
+@numba.njit(parallel=True, cache=True)
+def _copy_rows(start, row_len, col, val, ext_start, ext_col, ext_val):
+    """Copy the ``A`` entries of every row to ``ext_start[i]`` of the solver's own arrays."""
+    for i in prange(row_len.shape[0]):
+        s = start[i]
+        out = ext_start[i]
+        for q in range(row_len[i]):
+            ext_col[out + q] = col[s + q]
+            ext_val[out + q] = val[s + q]
+
+
+@numba.njit(parallel=True, cache=True)
+def _coarse_rows(diag, start, row_len, col, val, agg, marker, ext_start, ext_col, ext_val):
+    """Rows of ``A Z`` right after the ``A`` entries of each extended row (column ``n + c``
+    for aggregate ``c``): ``sum_{j in aggregate c} a_ij`` for each aggregate the row touches,
+    the diagonal included, so that one pass over ``ext_start[i] .. + row_len[i] + az_len[i]``
+    applies ``A z - A Z y`` to ``[z; -y]``.  During a row, ``marker[t, c]`` is the slot of
+    aggregate ``c`` in the row of thread ``t``."""
+    n = diag.shape[0]
+    for i in prange(n):
+        mk = marker[numba.get_thread_id()]
+        base = ext_start[i] + row_len[i]
+        m = 0
+        if agg[i] >= 0:
+            ext_col[base] = n + agg[i]
+            ext_val[base] = diag[i]
             mk[agg[i]] = base
             m = 1
         for k in range(start[i], start[i] + row_len[i]):
@@ -402,75 +443,79 @@ def _coarse_rows(diag, start, row_len, col, val, agg, sp_len, sp_col, sp_val, ma
                 continue
             q = mk[c]
             if q >= 0:
-                sp_val[q] += val[k]
+                ext_val[q] += val[k]
             else:
                 q = base + m
                 mk[c] = q
-                sp_col[q] = c
-                sp_val[q] = val[k]
+                ext_col[q] = n + c
+                ext_val[q] = val[k]
                 m += 1
         for q in range(base, base + m):
-            mk[sp_col[q]] = -1
-        sp_len[i] = m
-
-
-@numba.njit(parallel=True, cache=True)
-def _extended_rows(start, row_len, col, val, sp_len, sp_col, sp_val, ext_ptr, ext_col, ext_val):
-    """Rows of ``[A | A Z]`` without gaps: ``A`` (off-diagonal part) then ``A Z`` (columns
-    ``n + aggregate``), so that one pass over a row applies ``A z - A Z y`` to ``[z; -y]``."""
-    n = row_len.shape[0]
-    for i in prange(n):
-        out = ext_ptr[i]
-        s = start[i]
-        for q in range(row_len[i]):
-            ext_col[out + q] = col[s + q]
-            ext_val[out + q] = val[s + q]
-        out += row_len[i]
-        base = start[i] + i
-        for q in range(sp_len[i]):
-            ext_col[out + q] = n + sp_col[base + q]
-            ext_val[out + q] = sp_val[base + q]
+            mk[ext_col[q] - n] = -1
 
 
 @numba.njit(cache=True)
-def _coarse_matrix(agg, na, row_len, ext_ptr, ext_col, ext_val, azt_ptr, azt_row, azt_val):
-    """``(A Z)^T`` by coarse rows and the Cholesky factor of ``E = Z^T A Z`` (envelope storage).
-
-    ``A Z`` is the tail of the extended rows (see :func:`_extended_rows`).  Returns
-    ``(first, env_ptr, env, ok)``: row ``I`` of the factor holds columns ``first[I] .. I`` at
-    ``env[env_ptr[I] : env_ptr[I + 1]]``.  ``ok`` is False if ``E`` is not numerically positive
-    definite.  Aggregates are numbered in particle order, so ``E`` is banded and the envelope
-    small.
-    """
+def _coarse_envelope(agg, ext_start, row_len, az_len, ext_col, first, env_ptr):
+    """Envelope of ``E = Z^T A Z``: ``first[I]``, the lowest aggregate coupled to aggregate
+    ``I``, and ``env_ptr`` (row ``I`` of the factor at ``env[env_ptr[I] : env_ptr[I + 1]]``);
+    returns the envelope size.  Aggregates are numbered in particle order, so ``E`` is banded."""
     n = agg.shape[0]
-    azt_ptr[:] = 0
-    first = np.arange(na)
+    na = first.shape[0]
+    for c in range(na):
+        first[c] = c
     for i in range(n):
         big = agg[i]
-        for q in range(ext_ptr[i] + row_len[i], ext_ptr[i + 1]):
-            c = ext_col[q] - n
-            azt_ptr[c + 1] += 1
-            if big >= 0:  # (rows with entries are aggregated)
-                first[big] = min(first[big], c)
-    for c in range(na):
-        azt_ptr[c + 1] += azt_ptr[c]
-    fill = azt_ptr[:na].copy()
-    env_ptr = np.empty(na + 1, np.int64)
+        if big < 0:
+            continue
+        for q in range(ext_start[i] + row_len[i], ext_start[i] + row_len[i] + az_len[i]):
+            first[big] = min(first[big], ext_col[q] - n)
     env_ptr[0] = 0
     for c in range(na):
         env_ptr[c + 1] = env_ptr[c] + c - first[c] + 1
-    env = np.zeros(env_ptr[na])
+    return env_ptr[na]
+
+
+@numba.njit(cache=True)
+def _coarse_matrix(
+    agg,
+    ext_start,
+    row_len,
+    az_len,
+    ext_col,
+    ext_val,
+    first,
+    env_ptr,
+    env,
+    azt_ptr,
+    azt_row,
+    azt_val,
+):
+    """``(A Z)^T`` by coarse rows and the Cholesky factor of ``E = Z^T A Z`` in the envelope
+    of :func:`_coarse_envelope`; returns False if ``E`` is not numerically positive definite."""
+    n = agg.shape[0]
+    na = first.shape[0]
+    azt_ptr[:] = 0
+    for i in range(n):
+        for q in range(ext_start[i] + row_len[i], ext_start[i] + row_len[i] + az_len[i]):
+            azt_ptr[ext_col[q] - n + 1] += 1
+    for c in range(na):
+        azt_ptr[c + 1] += azt_ptr[c]
+    env[:] = 0.0
     for i in range(n):
         big = agg[i]
         base = env_ptr[big] - first[big] if big >= 0 else 0
-        for q in range(ext_ptr[i] + row_len[i], ext_ptr[i + 1]):
+        for q in range(ext_start[i] + row_len[i], ext_start[i] + row_len[i] + az_len[i]):
             c = ext_col[q] - n
             v = ext_val[q]
-            azt_row[fill[c]] = i
-            azt_val[fill[c]] = v
-            fill[c] += 1
+            slot = azt_ptr[c]  # the cursor of coarse row c; shifted back below
+            azt_row[slot] = i
+            azt_val[slot] = v
+            azt_ptr[c] = slot + 1
             if 0 <= big and c <= big:
                 env[base + c] += v
+    for c in range(na, 0, -1):
+        azt_ptr[c] = azt_ptr[c - 1]
+    azt_ptr[0] = 0
     # envelope Cholesky, row by row: fill-in stays inside the envelope
     for big in range(na):
         fi = first[big]
@@ -486,9 +531,9 @@ def _coarse_matrix(agg, na, row_len, ext_ptr, ext_col, ext_val, azt_ptr, azt_row
         for k in range(fi, big):
             s -= env[bi + k] * env[bi + k]
         if not s > 0.0:
-            return first, env_ptr, env, False
+            return False
         env[bi + big] = np.sqrt(s)
-    return first, env_ptr, env, True
+    return True
 
 
 @numba.njit(cache=True)
@@ -522,7 +567,7 @@ def _restrict(azt_ptr, azt_row, azt_val, z, g):
 
 
 @numba.njit(parallel=True, cache=True)
-def _project_start(agg, row_len, ext_ptr, ext_col, ext_val, y, x, r):
+def _project_start(agg, ext_start, row_len, az_len, ext_col, ext_val, y, x, r):
     """``x += Z y``, ``r -= A Z y``; returns ``||r||^2``."""
     n = x.shape[0]
     rr = 0.0
@@ -530,7 +575,7 @@ def _project_start(agg, row_len, ext_ptr, ext_col, ext_val, y, x, r):
         if agg[i] >= 0:
             x[i] += y[agg[i]]
         s = r[i]
-        for q in range(ext_ptr[i] + row_len[i], ext_ptr[i + 1]):
+        for q in range(ext_start[i] + row_len[i], ext_start[i] + row_len[i] + az_len[i]):
             s -= ext_val[q] * y[ext_col[q] - n]
         r[i] = s
         rr += s * s
@@ -538,18 +583,18 @@ def _project_start(agg, row_len, ext_ptr, ext_col, ext_val, y, x, r):
 
 
 @numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
-def _deflated_direction(diag, agg, ext_ptr, ext_col, ext_val, beta, v, p, w):
+def _deflated_direction(diag, agg, ext_start, row_len, az_len, ext_col, ext_val, beta, v, p, w):
     """``p = z - Z y + beta p`` and ``w = A p = A z - A Z y + beta w``; returns ``p . w``.
 
     ``v = [z; -y]`` with ``y = E^-1 (A Z)^T z``, which makes ``p`` A-orthogonal to the aggregate
-    space; one pass over the extended rows.  ``beta == 0`` starts afresh.
+    space; one pass over each extended row ``[A | A Z]``.  ``beta == 0`` starts afresh.
     """
     n = diag.shape[0]
     pw = 0.0
     for i in prange(n):
         zi = v[i]
         q = diag[i] * zi
-        for k in range(ext_ptr[i], ext_ptr[i + 1]):
+        for k in range(ext_start[i], ext_start[i] + row_len[i] + az_len[i]):
             q += ext_val[k] * v[ext_col[k]]
         if agg[i] >= 0:
             zi += v[n + agg[i]]
@@ -588,7 +633,8 @@ def pcg_deflated(
     tolerance,
     max_iterations,
     agg,
-    ext_ptr,
+    ext_start,
+    az_len,
     ext_col,
     ext_val,
     azt_ptr,
@@ -630,19 +676,23 @@ def pcg_deflated(
             if agg[i] >= 0:
                 g[agg[i]] += r[i]
         _coarse_solve(first, env_ptr, env, g)
-        rr = _project_start(agg, row_len, ext_ptr, ext_col, ext_val, g, x, r)
+        rr = _project_start(agg, ext_start, row_len, az_len, ext_col, ext_val, g, x, r)
         if rr <= target:
             break
         rz = _jacobi(diag, r, z)
         _coarse_step(azt_ptr, azt_row, azt_val, first, env_ptr, env, v, g)
-        pw = _deflated_direction(diag, agg, ext_ptr, ext_col, ext_val, 0.0, v, p, w)
+        pw = _deflated_direction(
+            diag, agg, ext_start, row_len, az_len, ext_col, ext_val, 0.0, v, p, w
+        )
         while iterations < max_iterations and pw > 0.0:
             iterations += 1
             rr, rz_new = _cg_update(diag, rz / pw, p, w, x, r, z)
             if rr <= target:
                 break
             _coarse_step(azt_ptr, azt_row, azt_val, first, env_ptr, env, v, g)
-            pw = _deflated_direction(diag, agg, ext_ptr, ext_col, ext_val, rz_new / rz, v, p, w)
+            pw = _deflated_direction(
+                diag, agg, ext_start, row_len, az_len, ext_col, ext_val, rz_new / rz, v, p, w
+            )
             rz = rz_new
         rr = _residual(diag, start, row_len, col, val, rhs, x, r)
         if not pw > 0.0:
@@ -701,12 +751,20 @@ class DeflatedCG(JacobiCG):
     """Jacobi-PCG deflated by an aggregation coarse space, rebuilt from the matrix at every set-up.
 
     :meth:`setup` groups the unknowns into aggregates of strongly coupled particles
-    (:func:`aggregate`, threshold :attr:`theta`), forms ``A Z`` next to a gap-free copy of the
-    matrix rows and the Cholesky factor of the small coarse matrix ``Z^T A Z``; every
+    (:func:`aggregate`, threshold :attr:`theta`), forms ``A Z`` (a few entries per row), its
+    transpose and the Cholesky factor of the small coarse matrix ``Z^T A Z``; every
     :meth:`solve` on the same matrix reuses them.  The coarse space removes the smooth error that
     Jacobi-PCG needs most of its iterations for.  Rows of non-unknown particles belong to no
     aggregate and stay identity rows.  If the coarse matrix is not numerically positive
     definite, :meth:`solve` falls back to Jacobi-PCG.
+
+    Memory: the rows of ``A Z`` are written into the unused slots that follow each row's
+    ``A`` entries in the caller's arrays (the neighbour list, and so each row's slot, holds the
+    candidates within ``re_max + skin``, more than the matrix row keeps), so that ``[A | A Z]``
+    is one contiguous pass per row and the matrix is never copied: 1.24 kB per particle for
+    ``original`` at l0 = 2.5 mm instead of 2.89 kB with a gap-free copy.  Only when some row
+    lacks room (no skin) does :meth:`setup` copy the rows into arrays of its own
+    (``in_place`` False).  The caller's entries up to ``row_len`` are never changed.
     """
 
     name = "deflated_cg"
@@ -718,73 +776,76 @@ class DeflatedCG(JacobiCG):
         super().__init__(n)
         self.agg = np.full(n, -1, np.int64)
         self.seed = np.zeros(n, np.bool_)
-        self.sp_len = np.zeros(n, np.int64)
-        self.sp_col = np.zeros(0, np.int32)
-        self.sp_val = np.zeros(0)
-        self.ext_ptr = np.zeros(n + 1, np.int64)
-        self.ext_col = np.zeros(0, np.int32)
-        self.ext_val = np.zeros(0)
+        self.az_len = np.zeros(n, np.int64)
+        # extended rows [A | A Z]: in the caller's arrays, or in these where a row lacks room
+        self.own_start = np.zeros(n + 1, np.int64)
+        self.own_col = np.zeros(0, np.int32)
+        self.own_val = np.zeros(0)
+        self.extended = (self.own_start, self.own_col, self.own_val)
         self.azt_ptr = np.zeros(1, np.int64)
         self.azt_row = np.zeros(0, np.int32)
         self.azt_val = np.zeros(0)
+        self.first = np.zeros(0, np.int64)
+        self.env_ptr = np.zeros(1, np.int64)
+        self.env = np.zeros(0)
         self.marker = np.full((numba.config.NUMBA_NUM_THREADS, 0), -1)
         self.v = np.zeros(n)
         self.g = np.zeros(0)
         self.n_aggregates = 0
         self.deflate = False
+        self.in_place = True
 
     def setup(self, diag, start, row_len, col, val, unknown):
         super().setup(diag, start, row_len, col, val, unknown)
         n = diag.shape[0]
         na = aggregate(start, row_len, col, val, unknown, self.theta, self.agg, self.seed)
-        spread = int(start[n]) + n
-        if self.sp_col.shape[0] < spread:
-            self.sp_col = np.zeros(int(spread * 1.25), np.int32)
-            self.sp_val = np.zeros(self.sp_col.shape[0])
         if self.marker.shape[1] < na:
             size = int(na * 1.25) + 16
             self.marker = np.full((self.marker.shape[0], size), -1)
             self.azt_ptr = np.zeros(size + 1, np.int64)
+            self.first = np.zeros(size, np.int64)
+            self.env_ptr = np.zeros(size + 1, np.int64)
             self.v = np.zeros(n + size)
             self.g = np.zeros(size)
+        az_len = self.az_len
+        # A Z goes into the unused slots after each row's A entries (the neighbour list has
+        # more candidates than the matrix row has entries), so the matrix is never copied;
+        # only if some row lacks room does the solver keep its own gap-free [A | A Z] rows
+        self.in_place = _coarse_count(start, row_len, col, self.agg, self.marker, az_len)
+        if self.in_place:
+            self.extended = (start, col, val)
+        else:
+            own_start = self.own_start
+            own_start[0] = 0
+            np.cumsum(row_len + az_len, out=own_start[1:])
+            entries = int(own_start[n])
+            if self.own_col.shape[0] < entries:
+                self.own_col = np.zeros(int(entries * 1.25) + 16, np.int32)
+                self.own_val = np.zeros(self.own_col.shape[0])
+            _copy_rows(start, row_len, col, val, own_start, self.own_col, self.own_val)
+            self.extended = (own_start, self.own_col, self.own_val)
+        ext_start, ext_col, ext_val = self.extended
         _coarse_rows(
-            diag,
-            start,
-            row_len,
-            col,
-            val,
-            self.agg,
-            self.sp_len,
-            self.sp_col,
-            self.sp_val,
-            self.marker,
+            diag, start, row_len, col, val, self.agg, self.marker, ext_start, ext_col, ext_val
         )
-        np.cumsum(row_len + self.sp_len, out=self.ext_ptr[1:])
-        entries = int(self.ext_ptr[n])
-        if self.ext_col.shape[0] < entries:
-            self.ext_col = np.zeros(int(entries * 1.25) + 16, np.int32)
-            self.ext_val = np.zeros(self.ext_col.shape[0])
-            self.azt_row = np.zeros(self.ext_col.shape[0], np.int32)
-            self.azt_val = np.zeros(self.ext_col.shape[0])
-        _extended_rows(
-            start,
-            row_len,
-            col,
-            val,
-            self.sp_len,
-            self.sp_col,
-            self.sp_val,
-            self.ext_ptr,
-            self.ext_col,
-            self.ext_val,
-        )
-        self.first, self.env_ptr, self.env, ok = _coarse_matrix(
+        entries = int(az_len.sum())
+        if self.azt_row.shape[0] < entries:
+            self.azt_row = np.zeros(int(entries * 1.25) + 16, np.int32)
+            self.azt_val = np.zeros(self.azt_row.shape[0])
+        first, env_ptr = self.first[:na], self.env_ptr[: na + 1]
+        size = _coarse_envelope(self.agg, ext_start, row_len, az_len, ext_col, first, env_ptr)
+        if self.env.shape[0] < size:
+            self.env = np.zeros(int(size * 1.25) + 16)
+        ok = _coarse_matrix(
             self.agg,
-            na,
+            ext_start,
             row_len,
-            self.ext_ptr,
-            self.ext_col,
-            self.ext_val,
+            az_len,
+            ext_col,
+            ext_val,
+            first,
+            env_ptr,
+            self.env[:size],
             self.azt_ptr[: na + 1],
             self.azt_row,
             self.azt_val,
@@ -811,14 +872,15 @@ class DeflatedCG(JacobiCG):
             tolerance,
             max_iterations,
             self.agg,
-            self.ext_ptr,
-            self.ext_col,
-            self.ext_val,
+            self.extended[0],
+            self.az_len,
+            self.extended[1],
+            self.extended[2],
             self.azt_ptr[: na + 1],
             self.azt_row,
             self.azt_val,
-            self.first,
-            self.env_ptr,
+            self.first[:na],
+            self.env_ptr[: na + 1],
             self.env,
             self.work[:3],
             self.v[: n + na],

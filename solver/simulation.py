@@ -113,10 +113,6 @@ class Simulation:
             self.rhs_ale = np.zeros(n)
             self.scratch_bool = np.zeros(n, np.bool_)
             self.unknown_ale = np.zeros(n, np.bool_)
-            self.diag_ale = np.zeros(n)
-            self.row_len_ale = np.zeros(n, np.int64)
-            self.col_ale = np.zeros(0, np.int32)
-            self.val_ale = np.zeros(0)
             self.permuted += [
                 "velocity_ale",
                 "pressure_ale",
@@ -140,9 +136,6 @@ class Simulation:
             capacity = int(self.index.shape[0] * 1.25) + 16
             self.col = np.zeros(capacity, np.int32)
             self.val = np.zeros(capacity)
-            if self.subflow:
-                self.col_ale = np.zeros(capacity, np.int32)
-                self.val_ale = np.zeros(capacity)
         self.reference_position = self.position.copy()
         self.rebuilds += 1
 
@@ -348,16 +341,15 @@ class Simulation:
             lat.re_laplacian,
             coef,
             self.density * self.scene["mps"]["compressibility"] / dt**2,
-            self.diag_ale,
-            self.row_len_ale,
-            self.col_ale,
-            self.val_ale,
+            self.diag,
+            self.row_len,
+            self.col,
+            self.val,
         )
-        # the MPS solve of this step is done, so its solver object (work space, aggregation
-        # buffers) serves eq. (10) too: one set of buffers, not two (1.4 kB per particle less)
-        self.poisson.setup(
-            self.diag_ale, self.start, self.row_len_ale, self.col_ale, self.val_ale, unknown
-        )
+        # the MPS solve of this step is done and nothing reads its matrix again, so eq. (10) is
+        # assembled into the same buffers and set up in the same solver object (work space,
+        # aggregation buffers): one set, not two (0.76 kB per particle less at l0 = 2.5 mm)
+        self.poisson.setup(self.diag, self.start, self.row_len, self.col, self.val, unknown)
         self.subflow_iterations, self.subflow_residual = self.poisson.solve(
             self.rhs_ale, self.pressure_ale, ps["tolerance"], ps["max_iterations"]
         )

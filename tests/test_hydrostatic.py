@@ -9,7 +9,14 @@ Tolerances and why:
   1.7 % (deflated CG, tolerance 1e-8).  The margin is small and depends on the solve: plain
   Jacobi-CG at 1e-8 gives 0.6 %, deflated CG at 1e-10 gives 5.7 % (its column stays at 0.300 m
   instead of expanding to 0.305 m).  This is the original method's accuracy, reported in the
-  solver-core issue, not a tolerance to widen;
+  solver-core issue, not a tolerance to widen.  The figure depends on round-off: the run is
+  chaotic, and the same build on 1 thread instead of 2 gives a slope error of 2.2 % over
+  [1, 4] s and 3.0 % over [2, 8] s (column 0.302 m), while the 2-thread run gives 0.0 % over
+  [2, 8] s (column 0.307 m).  In the compact state the fluid within 4 l0 of the right wall
+  carries a pressure that grows 9.5 % faster with depth than rho g while the interior is
+  within 0.5 %; in the expanded state the interior is 2.1 % steep and the wall region 4.5 %
+  shallow.  So this test checks one realization (the default build, 2 threads, as CI runs
+  it), and a change of summation order alone can move it across 2 %;
 - the hydrostatic surface h is within 3 % of the initial depth 0.3 m: the original MPS column
   rearranges from its initial square lattice and ends about 2-3 % taller (measured: h = 0.307 m,
   gauge 0.310 m), so the depth is taken from the surface that is actually there;

@@ -17,8 +17,8 @@ def _column(nx=12, ny=16, l0=0.01):
     return position, kind
 
 
-def _assemble(position, kind, unknown, re, shift=0.0):
-    start, index = neighbour_list(position, kind, re)
+def _assemble(position, kind, unknown, re, shift=0.0, list_radius=None):
+    start, index = neighbour_list(position, kind, list_radius or re)
     n = len(position)
     diag = np.zeros(n)
     row_len = np.zeros(n, np.int64)
@@ -229,3 +229,29 @@ def test_unknowns_without_unknown_neighbours(method):
     iterations, residual = solver.solve(rhs, x, 1e-12, 100)
     assert residual <= 1e-12
     assert np.allclose(x, rhs / diag)
+
+
+def test_deflation_stores_a_z_in_the_row_slack_or_in_its_own_rows():
+    # with a neighbour-list skin every row has unused slots after its A entries and A Z goes
+    # there; without one the bulk rows are full and the solver keeps its own [A | A Z] copy.
+    # Both give the solution (the two neighbour lists order a row's entries differently, so
+    # only to round-off), and the caller's matrix entries are left as they were.
+    position, kind = _column()
+    unknown = position[:, 1] < 0.14
+    rhs = np.where(unknown, 1.0, 0.0)
+    solutions = {}
+    for list_radius, in_place in [(0.045, True), (0.04, False)]:
+        start, row_len, col, val, diag = _assemble(position, kind, unknown, 0.04, 0.0, list_radius)
+        entries = [
+            (col[s : s + m].copy(), val[s : s + m].copy())
+            for s, m in zip(start[:-1], row_len, strict=True)
+        ]
+        solver = pressure.make_solver("deflated_cg", len(diag))
+        solver.setup(diag, start, row_len, col, val, unknown)
+        assert solver.in_place is in_place and solver.deflate
+        x = np.zeros(len(diag))
+        assert solver.solve(rhs, x, 1e-12, 1000)[1] <= 1e-12
+        for (c, v), s, m in zip(entries, start[:-1], row_len, strict=True):
+            assert np.array_equal(col[s : s + m], c) and np.array_equal(val[s : s + m], v)
+        solutions[in_place] = x
+    assert np.allclose(solutions[True], solutions[False], rtol=1e-10, atol=0.0)

@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 import time
+import tracemalloc
 
 import numba
 import numpy as np
@@ -19,7 +20,7 @@ import xarray as xr
 
 import solver
 from solver.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_OUTPUT, main
-from solver.memory import MemoryLimitError, estimate_bytes, particle_count
+from solver.memory import BASE_BYTES, MemoryLimitError, estimate_bytes, particle_count
 from solver.scene import load_scene
 from solver.simulation import Simulation
 
@@ -117,7 +118,23 @@ def test_memory_estimate_bounds_the_particle_count():
     built = Simulation(scene).kind
     assert len(built) <= particles <= 1.05 * len(built)
     assert fluid >= int((built == 0).sum())
-    assert estimate_bytes(scene) > particles * 4096
+
+
+@pytest.mark.parametrize("method", ["original", "subflow"])
+def test_memory_estimate_covers_the_measured_peak(method):
+    # what numpy allocates during a short run (tracemalloc sees numpy arrays, not numba's
+    # internal temporaries) stays below the estimate without its fixed interpreter share
+    scene = load_scene(
+        "dambreak", ["resolution.l0=0.004", "time.end=0.02", f"method={method}", "snapshots=[]"]
+    )
+    Simulation(scene).run()  # compile outside the trace
+    tracemalloc.start()
+    try:
+        Simulation(scene).run()
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < estimate_bytes(scene) - BASE_BYTES
 
 
 def test_memory_guard_refuses_before_allocating(capsys, tmp_path):
