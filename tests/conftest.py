@@ -1,10 +1,23 @@
 """Shared fixtures."""
 
+import numba
 import numpy as np
 import pytest
 
 from solver.geometry import lattice_constants
 from solver.neighbours import neighbour_list
+
+
+@pytest.fixture(autouse=True)
+def _restore_numba_threads():
+    """Give every test the session's numba thread count back.  A test that calls the CLI in
+    process with ``--threads 1`` changes it, and the runs of later tests depend on it (the
+    hydrostatic column is chaotic, see tests/test_hydrostatic.py), so the outcome would
+    otherwise depend on the test order."""
+    threads = numba.get_num_threads()
+    yield
+    numba.set_num_threads(threads)
+
 
 #: spacing and radii of the regular test lattice (m)
 L0 = 0.01
