@@ -382,10 +382,8 @@ def aggregate(start, row_len, col, val, unknown, theta, agg, seed):
 @numba.njit(parallel=True, cache=True)
 def _coarse_count(start, row_len, col, agg, marker, az_len):
     """Entries of each row of ``A Z`` (``Z`` the aggregate indicator matrix): the distinct
-    aggregates among the particle and its matrix neighbours.  Returns True if every row has
-    that many unused slots after its ``A`` entries (up to ``start[i + 1]``), so that ``A Z`` can
-    be stored there.  ``marker`` is a (threads, n_aggregates) scratch holding -1, left so."""
-    short = 0
+    aggregates among the particle and its matrix neighbours.  ``marker`` is a (threads,
+    n_aggregates) scratch holding -1, left so."""
     for i in prange(row_len.shape[0]):
         mk = marker[numba.get_thread_id()]
         m = 0
@@ -404,9 +402,6 @@ def _coarse_count(start, row_len, col, agg, marker, az_len):
             if c >= 0:
                 mk[c] = -1
         az_len[i] = m
-        if start[i] + row_len[i] + m > start[i + 1]:
-            short += 1
-    return short == 0
 
 
 @numba.njit(parallel=True, cache=True)
@@ -421,37 +416,57 @@ def _copy_rows(start, row_len, col, val, ext_start, ext_col, ext_val):
 
 
 @numba.njit(parallel=True, cache=True)
-def _coarse_rows(diag, start, row_len, col, val, agg, marker, ext_start, ext_col, ext_val):
+def _coarse_rows(
+    diag, start, row_len, col, val, agg, marker, ext_start, ext_end, ext_col, ext_val, az_len
+):
     """Rows of ``A Z`` right after the ``A`` entries of each extended row (column ``n + c``
     for aggregate ``c``): ``sum_{j in aggregate c} a_ij`` for each aggregate the row touches,
     the diagonal included, so that one pass over ``ext_start[i] .. + row_len[i] + az_len[i]``
-    applies ``A z - A Z y`` to ``[z; -y]``.  During a row, ``marker[t, c]`` is the slot of
-    aggregate ``c`` in the row of thread ``t``."""
+    applies ``A z - A Z y`` to ``[z; -y]``.  A row whose ``A Z`` entries would pass
+    ``ext_end[i]`` gets ``az_len[i] = -1``; returns the number of such rows.  During a row,
+    ``marker[t, c]`` is the slot of aggregate ``c`` in the row of thread ``t`` (-1 before and
+    after)."""
     n = diag.shape[0]
+    short = 0
     for i in prange(n):
         mk = marker[numba.get_thread_id()]
         base = ext_start[i] + row_len[i]
+        end = ext_end[i]
         m = 0
+        fits = True
         if agg[i] >= 0:
-            ext_col[base] = n + agg[i]
-            ext_val[base] = diag[i]
-            mk[agg[i]] = base
-            m = 1
+            if base < end:
+                ext_col[base] = n + agg[i]
+                ext_val[base] = diag[i]
+                mk[agg[i]] = base
+                m = 1
+            else:
+                fits = False
         for k in range(start[i], start[i] + row_len[i]):
+            if not fits:
+                break
             c = agg[col[k]]
             if c < 0:
                 continue
             q = mk[c]
             if q >= 0:
                 ext_val[q] += val[k]
-            else:
+            elif base + m < end:
                 q = base + m
                 mk[c] = q
                 ext_col[q] = n + c
                 ext_val[q] = val[k]
                 m += 1
+            else:
+                fits = False
         for q in range(base, base + m):
             mk[ext_col[q] - n] = -1
+        if fits:
+            az_len[i] = m
+        else:
+            az_len[i] = -1
+            short += 1
+    return short
 
 
 @numba.njit(cache=True)
@@ -811,11 +826,25 @@ class DeflatedCG(JacobiCG):
         # A Z goes into the unused slots after each row's A entries (the neighbour list has
         # more candidates than the matrix row has entries), so the matrix is never copied;
         # only if some row lacks room does the solver keep its own gap-free [A | A Z] rows
-        self.in_place = _coarse_count(start, row_len, col, self.agg, self.marker, az_len)
-        if self.in_place:
-            self.extended = (start, col, val)
-        else:
+        self.extended = (start, col, val)
+        short = _coarse_rows(
+            diag,
+            start,
+            row_len,
+            col,
+            val,
+            self.agg,
+            self.marker,
+            start,
+            start[1:],
+            col,
+            val,
+            az_len,
+        )
+        self.in_place = short == 0
+        if not self.in_place:
             own_start = self.own_start
+            _coarse_count(start, row_len, col, self.agg, self.marker, az_len)
             own_start[0] = 0
             np.cumsum(row_len + az_len, out=own_start[1:])
             entries = int(own_start[n])
@@ -824,10 +853,21 @@ class DeflatedCG(JacobiCG):
                 self.own_val = np.zeros(self.own_col.shape[0])
             _copy_rows(start, row_len, col, val, own_start, self.own_col, self.own_val)
             self.extended = (own_start, self.own_col, self.own_val)
+            _coarse_rows(
+                diag,
+                start,
+                row_len,
+                col,
+                val,
+                self.agg,
+                self.marker,
+                own_start,
+                own_start[1:],
+                self.own_col,
+                self.own_val,
+                az_len,
+            )
         ext_start, ext_col, ext_val = self.extended
-        _coarse_rows(
-            diag, start, row_len, col, val, self.agg, self.marker, ext_start, ext_col, ext_val
-        )
         entries = int(az_len.sum())
         if self.azt_row.shape[0] < entries:
             self.azt_row = np.zeros(int(entries * 1.25) + 16, np.int32)
