@@ -571,10 +571,10 @@ def _coarse_solve(first, env_ptr, env, g):
             g[k] -= env[bi + k] * y
 
 
-@numba.njit(cache=True)
+@numba.njit(parallel=True, cache=True)
 def _restrict(azt_ptr, azt_row, azt_val, z, g):
-    """``g = (A Z)^T z`` (serial: a few entries per particle)."""
-    for c in range(g.shape[0]):
+    """``g = (A Z)^T z``, by coarse rows (each sum in the same order on any thread count)."""
+    for c in prange(g.shape[0]):
         s = 0.0
         for q in range(azt_ptr[c], azt_ptr[c + 1]):
             s += azt_val[q] * z[azt_row[q]]
