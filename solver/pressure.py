@@ -793,7 +793,7 @@ class DeflatedCG(JacobiCG):
         self.seed = np.zeros(n, np.bool_)
         self.az_len = np.zeros(n, np.int64)
         # extended rows [A | A Z]: in the caller's arrays, or in these where a row lacks room
-        self.own_start = np.zeros(n + 1, np.int64)
+        self.own_start = np.zeros(0, np.int64)  # allocated if ever needed
         self.own_col = np.zeros(0, np.int32)
         self.own_val = np.zeros(0)
         self.extended = (self.own_start, self.own_col, self.own_val)
@@ -843,6 +843,8 @@ class DeflatedCG(JacobiCG):
         )
         self.in_place = short == 0
         if not self.in_place:
+            if self.own_start.shape[0] != n + 1:
+                self.own_start = np.zeros(n + 1, np.int64)
             own_start = self.own_start
             _coarse_count(start, row_len, col, self.agg, self.marker, az_len)
             own_start[0] = 0

@@ -94,7 +94,6 @@ class Simulation:
         self.mass = self.density * l0**DIM
         # scratch, allocated once
         self.scratch = np.zeros((n, 2))
-        self.scratch2 = np.zeros((n, 2))
         self.poisson = pressure.make_solver(scene["pressure_solver"]["method"], n)
         self.diag = np.zeros(n)
         self.row_len = np.zeros(n, np.int64)
@@ -133,7 +132,8 @@ class Simulation:
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
         self.start, self.index = neighbour_list(self.position, self.kind, self.list_radius)
         if self.col.shape[0] < self.index.shape[0]:
-            capacity = int(self.index.shape[0] * 1.25) + 16
+            # 10 % headroom: the list grows at impacts, but each entry costs 12 bytes here
+            capacity = int(self.index.shape[0] * 1.1) + 16
             self.col = np.zeros(capacity, np.int32)
             self.val = np.zeros(capacity)
         self.reference_position = self.position.copy()
