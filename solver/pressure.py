@@ -415,58 +415,91 @@ def _copy_rows(start, row_len, col, val, ext_start, ext_col, ext_val):
             ext_val[out + q] = val[s + q]
 
 
+@numba.njit(inline="always")
+def _az_row(i, diag, start, row_len, col, val, agg, mk, base, end, ext_col, ext_val):
+    """Row ``i`` of ``A Z`` at ``ext_col/ext_val[base:]`` (column ``n + c`` for aggregate
+    ``c``): ``sum_{j in aggregate c} a_ij`` for each aggregate the row touches, the diagonal
+    included.  Returns the number of entries, or -1 if they would pass ``end``.  ``mk[c]`` is
+    the slot of aggregate ``c`` during the row (-1 before and after)."""
+    n = diag.shape[0]
+    m = 0
+    fits = True
+    if agg[i] >= 0:
+        if base < end:
+            ext_col[base] = n + agg[i]
+            ext_val[base] = diag[i]
+            mk[agg[i]] = base
+            m = 1
+        else:
+            fits = False
+    for k in range(start[i], start[i] + row_len[i]):
+        if not fits:
+            break
+        c = agg[col[k]]
+        if c < 0:
+            continue
+        q = mk[c]
+        if q >= 0:
+            ext_val[q] += val[k]
+        elif base + m < end:
+            q = base + m
+            mk[c] = q
+            ext_col[q] = n + c
+            ext_val[q] = val[k]
+            m += 1
+        else:
+            fits = False
+    for q in range(base, base + m):
+        mk[ext_col[q] - n] = -1
+    return m if fits else -1
+
+
 @numba.njit(parallel=True, cache=True)
 def _coarse_rows(
     diag, start, row_len, col, val, agg, marker, ext_start, ext_end, ext_col, ext_val, az_len
 ):
-    """Rows of ``A Z`` right after the ``A`` entries of each extended row (column ``n + c``
-    for aggregate ``c``): ``sum_{j in aggregate c} a_ij`` for each aggregate the row touches,
-    the diagonal included, so that one pass over ``ext_start[i] .. + row_len[i] + az_len[i]``
-    applies ``A z - A Z y`` to ``[z; -y]``.  A row whose ``A Z`` entries would pass
-    ``ext_end[i]`` gets ``az_len[i] = -1``; returns the number of such rows.  During a row,
-    ``marker[t, c]`` is the slot of aggregate ``c`` in the row of thread ``t`` (-1 before and
-    after)."""
-    n = diag.shape[0]
+    """Rows of ``A Z`` (:func:`_az_row`) right after the ``A`` entries of each extended row,
+    so that one pass over ``ext_start[i] .. + row_len[i] + az_len[i]`` applies ``A z - A Z y``
+    to ``[z; -y]``.  A row whose entries would pass ``ext_end[i]`` gets ``az_len[i] = -1``;
+    returns the number of such rows.  ``marker`` is a (threads, n_aggregates) scratch of -1."""
     short = 0
-    for i in prange(n):
+    for i in prange(diag.shape[0]):
         mk = marker[numba.get_thread_id()]
         base = ext_start[i] + row_len[i]
-        end = ext_end[i]
-        m = 0
-        fits = True
-        if agg[i] >= 0:
-            if base < end:
-                ext_col[base] = n + agg[i]
-                ext_val[base] = diag[i]
-                mk[agg[i]] = base
-                m = 1
-            else:
-                fits = False
-        for k in range(start[i], start[i] + row_len[i]):
-            if not fits:
-                break
-            c = agg[col[k]]
-            if c < 0:
-                continue
-            q = mk[c]
-            if q >= 0:
-                ext_val[q] += val[k]
-            elif base + m < end:
-                q = base + m
-                mk[c] = q
-                ext_col[q] = n + c
-                ext_val[q] = val[k]
-                m += 1
-            else:
-                fits = False
-        for q in range(base, base + m):
-            mk[ext_col[q] - n] = -1
-        if fits:
-            az_len[i] = m
-        else:
-            az_len[i] = -1
+        m = _az_row(i, diag, start, row_len, col, val, agg, mk, base, ext_end[i], ext_col, ext_val)
+        az_len[i] = m
+        if m < 0:
             short += 1
     return short
+
+
+@numba.njit(cache=True)
+def _overflow_rows(diag, start, row_len, col, val, agg, marker, az_len, row_start):
+    """Move the rows that :func:`_coarse_rows` left short (``az_len < 0``) to the spare tail
+    of the caller's arrays (after ``start[n]``), ``A`` entries then ``A Z``, and point
+    ``row_start`` at them (it holds ``start`` for the other rows).  Returns False if the tail is
+    too small."""
+    n = diag.shape[0]
+    cursor = start[n]
+    end = col.shape[0]
+    mk = marker[0]
+    for i in range(n):
+        row_start[i] = start[i]
+    for i in range(n):
+        if az_len[i] >= 0:
+            continue
+        if cursor + row_len[i] > end:
+            return False
+        for q in range(row_len[i]):
+            col[cursor + q] = col[start[i] + q]
+            val[cursor + q] = val[start[i] + q]
+        m = _az_row(i, diag, start, row_len, col, val, agg, mk, cursor + row_len[i], end, col, val)
+        if m < 0:
+            return False
+        row_start[i] = cursor
+        az_len[i] = m
+        cursor += row_len[i] + m
+    return True
 
 
 @numba.njit(cache=True)
@@ -776,9 +809,11 @@ class DeflatedCG(JacobiCG):
     Memory: the rows of ``A Z`` are written into the unused slots that follow each row's
     ``A`` entries in the caller's arrays (the neighbour list, and so each row's slot, holds the
     candidates within ``re_max + skin``, more than the matrix row keeps), so that ``[A | A Z]``
-    is one contiguous pass per row and the matrix is never copied: 1.24 kB per particle for
-    ``original`` at l0 = 2.5 mm instead of 2.89 kB with a gap-free copy.  Only when some row
-    lacks room (no skin) does :meth:`setup` copy the rows into arrays of its own
+    is one contiguous pass per row and the matrix is never copied: 1.10 kB per particle for
+    ``original`` at l0 = 2.5 mm instead of 2.89 kB with a gap-free copy.  A row without room
+    (up to 120 of 8,374 at the 2.5 mm dam-break impact) moves, ``A`` and ``A Z``, to the spare
+    tail of the caller's arrays after the neighbour list (``overflow_rows`` counts them); only
+    if that tail is too small does :meth:`setup` copy all rows into arrays of its own
     (``in_place`` False).  The caller's entries up to ``row_len`` are never changed.
     """
 
@@ -794,6 +829,8 @@ class DeflatedCG(JacobiCG):
         self.az_len = np.zeros(n, np.int64)
         # extended rows [A | A Z]: in the caller's arrays, or in these where a row lacks room
         self.own_start = np.zeros(0, np.int64)  # allocated if ever needed
+        self.row_start = np.zeros(0, np.int64)  # allocated if ever needed
+        self.overflow_rows = 0
         self.own_col = np.zeros(0, np.int32)
         self.own_val = np.zeros(0)
         self.extended = (self.own_start, self.own_col, self.own_val)
@@ -824,8 +861,9 @@ class DeflatedCG(JacobiCG):
             self.g = np.zeros(size)
         az_len = self.az_len
         # A Z goes into the unused slots after each row's A entries (the neighbour list has
-        # more candidates than the matrix row has entries), so the matrix is never copied;
-        # only if some row lacks room does the solver keep its own gap-free [A | A Z] rows
+        # more candidates than the matrix row has entries), so the matrix is never copied; a
+        # row without room moves to the spare tail of the caller's arrays, and only if that is
+        # too small does the solver keep its own gap-free [A | A Z] rows
         self.extended = (start, col, val)
         short = _coarse_rows(
             diag,
@@ -842,6 +880,14 @@ class DeflatedCG(JacobiCG):
             az_len,
         )
         self.in_place = short == 0
+        self.overflow_rows = short
+        if short:  # the few rows without room move to the spare tail of the caller's arrays
+            if self.row_start.shape[0] != n:
+                self.row_start = np.zeros(n, np.int64)
+            self.in_place = _overflow_rows(
+                diag, start, row_len, col, val, self.agg, self.marker, az_len, self.row_start
+            )
+            self.extended = (self.row_start, col, val)
         if not self.in_place:
             if self.own_start.shape[0] != n + 1:
                 self.own_start = np.zeros(n + 1, np.int64)

@@ -131,8 +131,10 @@ class Simulation:
         for name in self.permuted:
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
         self.start, self.index = neighbour_list(self.position, self.kind, self.list_radius)
-        if self.col.shape[0] < self.index.shape[0]:
-            # 10 % headroom: the list grows at impacts, but each entry costs 12 bytes here
+        if self.col.shape[0] < int(self.index.shape[0] * 1.03) + 16:
+            # 10 % headroom: the list grows at impacts, but each entry costs 12 bytes here; the
+            # spare tail beyond the list also takes the deflated solver's rows that have no room
+            # for their A Z entries in place (a few per thousand, see pressure.DeflatedCG)
             capacity = int(self.index.shape[0] * 1.1) + 16
             self.col = np.zeros(capacity, np.int32)
             self.val = np.zeros(capacity)

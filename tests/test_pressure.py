@@ -17,13 +17,13 @@ def _column(nx=12, ny=16, l0=0.01):
     return position, kind
 
 
-def _assemble(position, kind, unknown, re, shift=0.0, list_radius=None):
+def _assemble(position, kind, unknown, re, shift=0.0, list_radius=None, spare=0):
     start, index = neighbour_list(position, kind, list_radius or re)
     n = len(position)
     diag = np.zeros(n)
     row_len = np.zeros(n, np.int64)
-    col = np.zeros(len(index), np.int32)
-    val = np.zeros(len(index))
+    col = np.zeros(len(index) + spare, np.int32)
+    val = np.zeros(len(index) + spare)
     pressure.assemble_poisson(
         position, kind, unknown, start, index, re, 1.0, shift, diag, row_len, col, val
     )
@@ -233,15 +233,22 @@ def test_unknowns_without_unknown_neighbours(method):
 
 def test_deflation_stores_a_z_in_the_row_slack_or_in_its_own_rows():
     # with a neighbour-list skin every row has unused slots after its A entries and A Z goes
-    # there; without one the bulk rows are full and the solver keeps its own [A | A Z] copy.
-    # Both give the solution (the two neighbour lists order a row's entries differently, so
-    # only to round-off), and the caller's matrix entries are left as they were.
+    # there; without one the bulk rows are full and move, A and A Z, to the spare tail of the
+    # caller's arrays; without a tail the solver keeps its own [A | A Z] copy.  All give the
+    # solution (the two neighbour lists order a row's entries differently, so only to
+    # round-off), and the caller's matrix entries are left as they were.
     position, kind = _column()
     unknown = position[:, 1] < 0.14
     rhs = np.where(unknown, 1.0, 0.0)
-    solutions = {}
-    for list_radius, in_place in [(0.045, True), (0.04, False)]:
-        start, row_len, col, val, diag = _assemble(position, kind, unknown, 0.04, 0.0, list_radius)
+    solutions = []
+    for list_radius, spare, in_place, overflow in [
+        (0.045, 0, True, False),
+        (0.04, 20000, True, True),
+        (0.04, 0, False, True),
+    ]:
+        start, row_len, col, val, diag = _assemble(
+            position, kind, unknown, 0.04, 0.0, list_radius, spare
+        )
         entries = [
             (col[s : s + m].copy(), val[s : s + m].copy())
             for s, m in zip(start[:-1], row_len, strict=True)
@@ -249,9 +256,11 @@ def test_deflation_stores_a_z_in_the_row_slack_or_in_its_own_rows():
         solver = pressure.make_solver("deflated_cg", len(diag))
         solver.setup(diag, start, row_len, col, val, unknown)
         assert solver.in_place is in_place and solver.deflate
+        assert (solver.overflow_rows > 0) is overflow
         x = np.zeros(len(diag))
         assert solver.solve(rhs, x, 1e-12, 1000)[1] <= 1e-12
         for (c, v), s, m in zip(entries, start[:-1], row_len, strict=True):
             assert np.array_equal(col[s : s + m], c) and np.array_equal(val[s : s + m], v)
-        solutions[in_place] = x
-    assert np.allclose(solutions[True], solutions[False], rtol=1e-10, atol=0.0)
+        solutions.append(x)
+    assert np.allclose(solutions[0], solutions[1], rtol=1e-10, atol=0.0)
+    assert np.array_equal(solutions[1], solutions[2])  # the same rows, the same arithmetic
