@@ -830,7 +830,11 @@ class DeflatedCG(JacobiCG):
         # extended rows [A | A Z]: in the caller's arrays, or in these where a row lacks room
         self.own_start = np.zeros(0, np.int64)  # allocated if ever needed
         self.row_start = np.zeros(0, np.int64)  # allocated if ever needed
+        # diagnostics: rows moved to the tail at the last set-up, the most ever, and set-ups
+        # that had to copy the whole matrix
         self.overflow_rows = 0
+        self.most_overflow_rows = 0
+        self.full_copies = 0
         self.own_col = np.zeros(0, np.int32)
         self.own_val = np.zeros(0)
         self.extended = (self.own_start, self.own_col, self.own_val)
@@ -881,6 +885,7 @@ class DeflatedCG(JacobiCG):
         )
         self.in_place = short == 0
         self.overflow_rows = short
+        self.most_overflow_rows = max(self.most_overflow_rows, short)
         if short:  # the few rows without room move to the spare tail of the caller's arrays
             if self.row_start.shape[0] != n:
                 self.row_start = np.zeros(n, np.int64)
@@ -889,6 +894,7 @@ class DeflatedCG(JacobiCG):
             )
             self.extended = (self.row_start, col, val)
         if not self.in_place:
+            self.full_copies += 1
             if self.own_start.shape[0] != n + 1:
                 self.own_start = np.zeros(n + 1, np.int64)
             own_start = self.own_start

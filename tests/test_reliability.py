@@ -19,6 +19,7 @@ import pytest
 import xarray as xr
 
 import solver
+from solver.bench import array_bytes
 from solver.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_OUTPUT, main
 from solver.memory import BASE_BYTES, MemoryLimitError, estimate_bytes, particle_count
 from solver.scene import load_scene
@@ -135,6 +136,18 @@ def test_memory_estimate_covers_the_measured_peak(method):
     finally:
         tracemalloc.stop()
     assert peak < estimate_bytes(scene) - BASE_BYTES
+
+
+def test_dam_break_impact_keeps_the_matrix_in_place_and_within_the_memory_target():
+    # through the first impact (t = 0.3 s) some rows have no room for their A Z entries
+    # (measured: up to 30 at l0 = 5 mm); they must move to the spare tail of the matrix arrays,
+    # never send the set-up to a full copy, and the arrays (which only grow, so the end value is
+    # the peak) stay under issue 6's 1.5 kB per particle (measured: 0.99 kB)
+    scene = load_scene("dambreak", ["resolution.l0=0.005", "time.end=0.45", "snapshots=[]"])
+    sim = Simulation(scene)
+    sim.run()
+    assert sim.poisson.most_overflow_rows > 0 and sim.poisson.full_copies == 0
+    assert array_bytes(sim) / len(sim.kind) < 1500
 
 
 def test_memory_guard_refuses_before_allocating(capsys, tmp_path):
