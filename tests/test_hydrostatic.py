@@ -15,8 +15,11 @@ Tolerances and why:
   [2, 8] s (column 0.307 m).  In the compact state the fluid within 4 l0 of the right wall
   carries a pressure that grows 9.5 % faster with depth than rho g while the interior is
   within 0.5 %; in the expanded state the interior is 2.1 % steep and the wall region 4.5 %
-  shallow.  So this test checks one realization (the default build, 2 threads, as CI runs
-  it), and a change of summation order alone can move it across 2 %;
+  shallow.  Eight realizations of this test's [1, 4] s check (1 or 2 threads, tolerances
+  1e-7, 1e-8, 1e-9, two builds that differ only in summation order) gave slope errors of
+  -0.1, +0.6, +0.7, +1.0, +1.7, +2.1, +2.2 and +3.1 % and largest probe deviations of 0.7 to
+  3.8 %: four pass, four fail.  So this test checks one realization (the default build,
+  2 threads, as CI runs it), and a change of summation order alone can move it across 2 %;
 - the hydrostatic surface h is within 3 % of the initial depth 0.3 m: the original MPS column
   rearranges from its initial square lattice and ends about 2-3 % taller (measured: h = 0.307 m,
   gauge 0.310 m), so the depth is taken from the surface that is actually there;
