@@ -380,31 +380,6 @@ def aggregate(start, row_len, col, val, unknown, theta, agg, seed):
 
 
 @numba.njit(parallel=True, cache=True)
-def _coarse_count(start, row_len, col, agg, marker, az_len):
-    """Entries of each row of ``A Z`` (``Z`` the aggregate indicator matrix): the distinct
-    aggregates among the particle and its matrix neighbours.  ``marker`` is a (threads,
-    n_aggregates) scratch holding -1, left so."""
-    for i in prange(row_len.shape[0]):
-        mk = marker[numba.get_thread_id()]
-        m = 0
-        if agg[i] >= 0:
-            mk[agg[i]] = 0
-            m = 1
-        for k in range(start[i], start[i] + row_len[i]):
-            c = agg[col[k]]
-            if c >= 0 and mk[c] < 0:
-                mk[c] = 0
-                m += 1
-        if agg[i] >= 0:
-            mk[agg[i]] = -1
-        for k in range(start[i], start[i] + row_len[i]):
-            c = agg[col[k]]
-            if c >= 0:
-                mk[c] = -1
-        az_len[i] = m
-
-
-@numba.njit(parallel=True, cache=True)
 def _copy_rows(start, row_len, col, val, ext_start, ext_col, ext_val):
     """Copy the ``A`` entries of every row to ``ext_start[i]`` of the solver's own arrays."""
     for i in prange(row_len.shape[0]):
@@ -813,8 +788,9 @@ class DeflatedCG(JacobiCG):
     ``original`` at l0 = 2.5 mm instead of 2.89 kB with a gap-free copy.  A row without room
     (up to 120 of 8,374 at the 2.5 mm dam-break impact) moves, ``A`` and ``A Z``, to the spare
     tail of the caller's arrays after the neighbour list (``overflow_rows`` counts them); only
-    if that tail is too small does :meth:`setup` copy all rows into arrays of its own
-    (``in_place`` False).  The caller's entries up to ``row_len`` are never changed.
+    if that tail is too small does :meth:`setup` copy all rows into arrays of its own, each
+    with room for ``row_len + 1`` ``A Z`` entries, the most a row can need (``in_place``
+    False).  The caller's entries up to ``row_len`` are never changed.
     """
 
     name = "deflated_cg"
@@ -827,7 +803,8 @@ class DeflatedCG(JacobiCG):
         self.agg = np.full(n, -1, np.int64)
         self.seed = np.zeros(n, np.bool_)
         self.az_len = np.zeros(n, np.int64)
-        # extended rows [A | A Z]: in the caller's arrays, or in these where a row lacks room
+        # extended rows [A | A Z]: in the caller's arrays, or in these if the caller's tail is
+        # too small for the rows that lack room in place
         self.own_start = np.zeros(0, np.int64)  # allocated if ever needed
         self.row_start = np.zeros(0, np.int64)  # allocated if ever needed
         # diagnostics: rows moved to the tail at the last set-up, the most ever, and set-ups
@@ -837,7 +814,7 @@ class DeflatedCG(JacobiCG):
         self.full_copies = 0
         self.own_col = np.zeros(0, np.int32)
         self.own_val = np.zeros(0)
-        self.extended = (self.own_start, self.own_col, self.own_val)
+        self.extended = None  # (row starts, columns, values), set by setup
         self.azt_ptr = np.zeros(1, np.int64)
         self.azt_row = np.zeros(0, np.int32)
         self.azt_val = np.zeros(0)
@@ -867,7 +844,7 @@ class DeflatedCG(JacobiCG):
         # A Z goes into the unused slots after each row's A entries (the neighbour list has
         # more candidates than the matrix row has entries), so the matrix is never copied; a
         # row without room moves to the spare tail of the caller's arrays, and only if that is
-        # too small does the solver keep its own gap-free [A | A Z] rows
+        # too small does the solver keep its own [A | A Z] rows
         self.extended = (start, col, val)
         short = _coarse_rows(
             diag,
@@ -898,9 +875,9 @@ class DeflatedCG(JacobiCG):
             if self.own_start.shape[0] != n + 1:
                 self.own_start = np.zeros(n + 1, np.int64)
             own_start = self.own_start
-            _coarse_count(start, row_len, col, self.agg, self.marker, az_len)
+            # room for the most a row can need: one aggregate per entry and its own
             own_start[0] = 0
-            np.cumsum(row_len + az_len, out=own_start[1:])
+            np.cumsum(2 * row_len + 1, out=own_start[1:])
             entries = int(own_start[n])
             if self.own_col.shape[0] < entries:
                 self.own_col = np.zeros(int(entries * 1.25) + 16, np.int32)
