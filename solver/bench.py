@@ -309,19 +309,20 @@ def _same_state_changes(spec, tolerances):
 
 
 def _tolerance_scene(spec, tolerance):
+    """The study's scene with both solves (eq. 6 and, for ``subflow``, eq. 10) at ``tolerance``."""
     from solver.scene import load_scene
 
-    return load_scene(
-        spec["scene"],
-        [
-            f"resolution.l0={spec['l0']}",
-            f"method={spec['method']}",
-            "snapshots=[]",
-            f"time.end={spec['end']}",
-            f"time.output_interval={spec['output_interval']}",
-            f"pressure_solver.tolerance={tolerance:g}",
-        ],
-    )
+    overrides = [
+        f"resolution.l0={spec['l0']}",
+        f"method={spec['method']}",
+        "snapshots=[]",
+        f"time.end={spec['end']}",
+        f"time.output_interval={spec['output_interval']}",
+        f"pressure_solver.tolerance={tolerance:g}",
+    ]
+    if spec["method"] == "subflow":
+        overrides.append(f"subflow.tolerance={tolerance:g}")
+    return load_scene(spec["scene"], overrides)
 
 
 def tolerance_effect(spec=None):

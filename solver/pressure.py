@@ -379,6 +379,15 @@ def aggregate(start, row_len, col, val, unknown, theta, agg, seed):
     return na
 
 
+@numba.njit(cache=True)
+def _members_unknown(agg, unknown):
+    """Whether every particle in an aggregate (``agg >= 0``) is an unknown."""
+    for i in range(agg.shape[0]):
+        if agg[i] >= 0 and not unknown[i]:
+            return False
+    return True
+
+
 @numba.njit(parallel=True, cache=True)
 def _copy_rows(start, row_len, col, val, ext_start, ext_col, ext_val):
     """Copy the ``A`` entries of every row to ``ext_start[i]`` of the solver's own arrays."""
@@ -748,7 +757,8 @@ class JacobiCG:
     def __init__(self, n):
         self.work = np.zeros((4, n))
 
-    def setup(self, diag, start, row_len, col, val, unknown):
+    def setup(self, diag, start, row_len, col, val, unknown, keep_coarse_space=False):
+        """Take the system; ``keep_coarse_space`` is for :class:`DeflatedCG` (ignored here)."""
         self.system = (diag, start, row_len, col, val)
         self.unknown = unknown
 
@@ -828,10 +838,18 @@ class DeflatedCG(JacobiCG):
         self.deflate = False
         self.in_place = True
 
-    def setup(self, diag, start, row_len, col, val, unknown):
+    def setup(self, diag, start, row_len, col, val, unknown, keep_coarse_space=False):
+        """Set up for the system; ``keep_coarse_space`` keeps the aggregates of the previous
+        set-up (any aggregation spans a valid deflation space: ``A Z`` and ``Z^T A Z`` are
+        always formed from the new matrix) if each of their members is still an unknown.  The
+        sub-flow solve of a step uses it with the aggregates of the MPS solve: its unknowns
+        include those of eq. (6)."""
         super().setup(diag, start, row_len, col, val, unknown)
         n = diag.shape[0]
-        na = aggregate(start, row_len, col, val, unknown, self.theta, self.agg, self.seed)
+        if keep_coarse_space and self.extended is not None and _members_unknown(self.agg, unknown):
+            na = self.n_aggregates
+        else:
+            na = aggregate(start, row_len, col, val, unknown, self.theta, self.agg, self.seed)
         if self.marker.shape[1] < na:
             size = int(na * 1.25) + 16
             self.marker = np.full((self.marker.shape[0], size), -1)
@@ -1007,7 +1025,7 @@ def compact_csr(diag, start, row_len, col, val, indptr, indices, data):
 class _ScipyMatrix(JacobiCG):
     """Base of the solvers that work on a ``scipy.sparse`` copy of the system."""
 
-    def setup(self, diag, start, row_len, col, val, unknown):
+    def setup(self, diag, start, row_len, col, val, unknown, keep_coarse_space=False):
         import scipy.sparse as sp
 
         super().setup(diag, start, row_len, col, val, unknown)
@@ -1051,7 +1069,7 @@ class AmgCG(_ScipyMatrix):
         self.hierarchy = None
         self.setups = 0
 
-    def setup(self, diag, start, row_len, col, val, unknown):
+    def setup(self, diag, start, row_len, col, val, unknown, keep_coarse_space=False):
         import pyamg
 
         super().setup(diag, start, row_len, col, val, unknown)
@@ -1092,7 +1110,7 @@ class DirectLU(_ScipyMatrix):
 
     name = "direct"
 
-    def setup(self, diag, start, row_len, col, val, unknown):
+    def setup(self, diag, start, row_len, col, val, unknown, keep_coarse_space=False):
         import scipy.sparse.linalg as spla
 
         super().setup(diag, start, row_len, col, val, unknown)

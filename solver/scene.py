@@ -390,6 +390,20 @@ SCENE_SCHEMA: dict[str, Any] = _object(
                     minimum=0,
                     default=0,
                 ),
+                "tolerance": _number(
+                    "Relative residual tolerance of the eq. (10) solve; null = "
+                    "pressure_solver.tolerance. The sub-flow never moves a particle, so its "
+                    "solve error does not grow through the particle chaos that makes the MPS "
+                    "tolerance a bit-for-bit question: the 4 mm dam break to 0.6 s at 1e-4 "
+                    "instead of 1e-8 leaves every particle and the MPS pressure bit for bit "
+                    "the same and changes P_ALE at P1 by at most 0.0046 % of its peak (1e-3: "
+                    "0.041 %, 1e-2: 0.64 %), with 6.9 instead of 15.1 iterations per step. "
+                    "Chosen by measurement.",
+                    nullable=True,
+                    exclusiveMinimum=0,
+                    exclusiveMaximum=1,
+                    default=1.0e-4,
+                ),
                 "clip_negative_pressure": _boolean(
                     "Set negative P_ALE to zero (the sub-flow moves no particle, so it needs no "
                     "such stabilisation). Project default.",

@@ -110,7 +110,7 @@ class Simulation:
             self.velocity_start = np.zeros((n, 2))  # u^n of the current step
             self.velocity_star_ale = np.zeros((n, 2))
             self.rhs_ale = np.zeros(n)
-            self.scratch_bool = np.zeros(n, np.bool_)
+            self.surface_band = np.zeros(n, np.bool_)  # marked by subflow.source
             self.unknown_ale = np.zeros(n, np.bool_)
             self.permuted += [
                 "velocity_ale",
@@ -121,6 +121,10 @@ class Simulation:
             self.subflow_iterations = 0
             self.subflow_resets = 0
             self.subflow_residual = 0.0
+            tolerance = scene["subflow"]["tolerance"]
+            self.subflow_tolerance = (
+                scene["pressure_solver"]["tolerance"] if tolerance is None else tolerance
+            )
         self.rebuilds = 0
         self._rebuild()
 
@@ -151,7 +155,7 @@ class Simulation:
 
         Returns (iterations, residual).  The sub-flow solve of the same step (eq. 10, at r^n and
         with its own free-surface set, so a different matrix) then sets up the same solver
-        object, ``self.poisson``, anew.
+        object, ``self.poisson``, again, keeping the deflation aggregates of this set-up.
         """
         lat = self.lattice
         m = self.scene["mps"]
@@ -319,7 +323,7 @@ class Simulation:
             sf["convection"],
             self.velocity_star_ale,
         )
-        subflow.source(
+        self.surface_tied = subflow.source(
             self.position_start,
             self.velocity_star_ale,
             self.kind,
@@ -332,7 +336,9 @@ class Simulation:
             sf["operators"] == "corrected",
             self.density,
             dt,
+            sf["surface_asymmetry"],
             self.rhs_ale,
+            self.surface_band,
         )
         pressure.assemble_poisson(
             self.position_start,
@@ -351,9 +357,11 @@ class Simulation:
         # the MPS solve of this step is done and nothing reads its matrix again, so eq. (10) is
         # assembled into the same buffers and set up in the same solver object (work space,
         # aggregation buffers): one set, not two (0.76 kB per particle less at l0 = 2.5 mm)
-        self.poisson.setup(self.diag, self.start, self.row_len, self.col, self.val, unknown)
+        self.poisson.setup(
+            self.diag, self.start, self.row_len, self.col, self.val, unknown, keep_coarse_space=True
+        )
         self.subflow_iterations, self.subflow_residual = self.poisson.solve(
-            self.rhs_ale, self.pressure_ale, ps["tolerance"], ps["max_iterations"]
+            self.rhs_ale, self.pressure_ale, self.subflow_tolerance, ps["max_iterations"]
         )
         if sf["clip_negative_pressure"]:
             np.maximum(self.pressure_ale, 0.0, out=self.pressure_ale)
@@ -374,17 +382,7 @@ class Simulation:
             self.velocity_ale,
         )
         if sf["surface_velocity"] != "free":
-            band = self.scratch_bool
-            self.surface_tied = subflow.surface_band(
-                self.position_start,
-                self.kind,
-                unknown,
-                self.start,
-                self.index,
-                lat.re_gradient,
-                sf["surface_asymmetry"],
-                band,
-            )
+            band = self.surface_band
             if sf["surface_velocity"] == "particle":
                 self.velocity_ale[band] = self.velocity[band]
             else:
@@ -562,9 +560,6 @@ class Simulation:
             loop.iterations_since += iterations
             if self.subflow:
                 loop.subflow_iterations_since += self.subflow_iterations
-                # a NaN residual must survive the comparison
-                if not self.subflow_residual <= residual:
-                    residual = self.subflow_residual
             code, _ = guards.check_state(
                 self.position, self.velocity, self.pressure, self.kind, *self.bounds, self.max_speed
             )
@@ -578,11 +573,16 @@ class Simulation:
                 if code != guards.OK:
                     loop.status = f"unstable: {guards.REASONS[code]} at t={t:.6g}"
                     break
-            if not residual <= SOLVE_ACCEPT_FACTOR * tolerance:  # NaN fails too
-                loop.status = (
-                    f"unstable: pressure solve did not converge (residual {residual:.2e} after "
-                    f"{iterations} iterations) at t={t:.6g}"
+            unconverged = _unconverged("pressure", residual, iterations, tolerance)
+            if self.subflow and not unconverged:
+                unconverged = _unconverged(
+                    "sub-flow pressure",
+                    self.subflow_residual,
+                    self.subflow_iterations,
+                    self.subflow_tolerance,
                 )
+            if unconverged:
+                loop.status = f"unstable: {unconverged} at t={t:.6g}"
                 break
             if loop.vmax > self.speed_cap:
                 loop.limited_since += guards.limit_speed(self.velocity, self.kind, self.speed_cap)
@@ -645,6 +645,14 @@ class Simulation:
             particles=int(self.not_dummy.sum()),
         )
         return recorder
+
+
+def _unconverged(name, residual, iterations, tolerance):
+    """Why a solve is not accepted (empty if it is): its residual must end within
+    SOLVE_ACCEPT_FACTOR of its tolerance, and a NaN residual fails."""
+    if residual <= SOLVE_ACCEPT_FACTOR * tolerance:
+        return ""
+    return f"{name} solve did not converge (residual {residual:.2e} after {iterations} iterations)"
 
 
 def run(scene, progress=None, memory_limit=None):

@@ -37,6 +37,15 @@ choice is not clear-cut):
   u_ALE picks up the jitter (0.09 m/s rms at 1 s); corrected, it stays at 0.01 m/s.
 - Poisson matrix.  Eq. (10) uses the Laplacian of eq. (3) and the same compressibility term as
   eq. (6) (relative size ~1e-5; it keeps isolated groups regular without pinning).
+- Poisson solve.  What is valid between the two solves of a step is reused: the neighbour list,
+  the matrix buffers, the solver's work space and the deflation aggregates of the MPS set-up
+  (the unknowns of eq. (10) include those of eq. (6); ``A Z`` and the coarse matrix are formed
+  from the eq. (10) matrix).  ``subflow.tolerance`` (default 1e-4) is looser than the MPS
+  solve's 1e-8: the sub-flow moves no particle, so its solve error cannot grow through the
+  chaotic particle motion; measured on the 4 mm dam break to 0.6 s, 1e-4 instead of 1e-8 leaves
+  the particles and the MPS pressure bit for bit the same and changes P_ALE at P1 by at most
+  0.0046 % of its peak, with 6.9 instead of 15.1 iterations per step.  The free-surface band
+  (below) is marked in the neighbour pass of :func:`source`.
 - Free surface band.  Nodes with a one-sided neighbourhood make the approximate projection of
   eqs. (9)-(11) unstable: on a disordered arrangement the linear map ``u* -> u^{n+1}`` has
   eigenvalues below -1 (measured -1.34 on the still-water column at l0 = 15 mm after 0.6 s),
@@ -76,10 +85,10 @@ import numpy as np
 from numba import prange
 
 from solver.kinds import DUMMY, FLUID
-from solver.operators import DIM, weight
+from solver.operators import DIM, SUM_FASTMATH, weight, weight_r2
 
 
-@numba.njit(parallel=True, cache=True)
+@numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
 def predict(
     position,
     velocity_ale,
@@ -102,6 +111,8 @@ def predict(
     Writes ``out`` for every particle: fluid particles get the predicted velocity, wall and dummy
     particles the wall velocity (zero in the tank frame).
     """
+    re_gradient2 = re_gradient * re_gradient
+    re_laplacian2 = re_laplacian * re_laplacian
     for i in prange(position.shape[0]):
         if kind[i] != FLUID:
             out[i, 0] = 0.0
@@ -123,18 +134,16 @@ def predict(
             j = index[k]
             dx = position[j, 0] - xi
             dy = position[j, 1] - yi
-            r = np.sqrt(dx * dx + dy * dy)
+            r2 = dx * dx + dy * dy
             du = velocity_ale[j, 0] - ui
             dv = velocity_ale[j, 1] - vi
-            wl = weight(r, re_laplacian)
+            wl = weight_r2(r2, re_laplacian, re_laplacian2, True)
             lap_u += wl * du
             lap_v += wl * dv
-            if kind[j] != FLUID:
+            if r2 >= re_gradient2 or r2 == 0.0 or kind[j] != FLUID:
                 continue
-            w = weight(r, re_gradient)
-            if w == 0.0:
-                continue
-            f = w / (r * r)
+            w = weight_r2(r2, re_gradient, re_gradient2, True)
+            f = w / r2
             gux += f * du * dx
             guy += f * du * dy
             gvx += f * dv * dx
@@ -152,25 +161,49 @@ def predict(
         out[i, 1] = vi + dt * (-cy + gy + viscosity * laplacian_coef * lap_v)
 
 
-@numba.njit(parallel=True, cache=True)
+@numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
 def source(
-    position, velocity_star, kind, unknown, start, index, re, n0, local, corrected, density, dt, out
+    position,
+    velocity_star,
+    kind,
+    unknown,
+    start,
+    index,
+    re,
+    n0,
+    local,
+    corrected,
+    density,
+    dt,
+    asymmetry_limit,
+    out,
+    band,
 ):
     """Eqs. (9)-(10): right-hand side ``-rho D_i / dt`` of ``-lap P_ALE`` on the unknowns.
 
-    ``D_i`` is the divergence model eq. (9) over fluid and wall neighbours, normalised by the
-    local sum of weights.  Returns the largest |D| among the unknown fluid particles (1/s).
+    ``D_i`` is the divergence model eq. (9) over fluid and wall neighbours, normalised by ``n0``
+    or, with ``local``, by the local sum of weights; ``corrected`` applies the moment-matrix
+    correction.  The same neighbour pass marks the free-surface band: ``band[i]`` is True for
+    the fluid Dirichlet particles and for the fluid unknowns whose neighbourhood is one-sided
+    (:func:`asymmetry` above ``asymmetry_limit``).  Returns the number of band particles.
     """
-    dmax = 0.0
+    count = 0
+    re2 = re * re
     for i in prange(position.shape[0]):
+        band[i] = False
         if not unknown[i]:
             out[i] = 0.0
+            if kind[i] == FLUID:
+                band[i] = True
+                count += 1
             continue
         xi = position[i, 0]
         yi = position[i, 1]
         s = 0.0
         wsum = 0.0
-        # velocity-gradient tensor sums and the moment matrix, for the corrected form
+        # velocity-gradient tensor sums and the moment matrix, for the corrected form (most
+        # candidates of the list lie beyond re: skipping them early is 1.8x faster than a
+        # branch-free loop)
         gux = 0.0
         guy = 0.0
         gvx = 0.0
@@ -178,21 +211,24 @@ def source(
         mxx = 0.0
         mxy = 0.0
         myy = 0.0
+        ex = 0.0  # sum_j w e_ij, for the asymmetry
+        ey = 0.0
         for k in range(start[i], start[i + 1]):
             j = index[k]
-            if kind[j] == DUMMY:
-                continue
             dx = position[j, 0] - xi
             dy = position[j, 1] - yi
             r2 = dx * dx + dy * dy
-            w = weight(np.sqrt(r2), re)
-            if w == 0.0:
+            if r2 >= re2 or r2 == 0.0 or kind[j] == DUMMY:
                 continue
+            r = np.sqrt(r2)
+            w = re / r - 1.0  # eq. (2)
+            ex += w * dx / r
+            ey += w * dy / r
             du = velocity_star[j, 0] - velocity_star[i, 0]
             dv = velocity_star[j, 1] - velocity_star[i, 1]
-            s += w * (du * dx + dv * dy) / r2
-            wsum += w
             f = w / r2
+            s += f * (du * dx + dv * dy)
+            wsum += w
             gux += f * du * dx
             guy += f * du * dy
             gvx += f * dv * dx
@@ -209,11 +245,14 @@ def source(
             d = DIM * s / norm if norm > 0.0 else 0.0
         out[i] = -density * d / dt
         if kind[i] == FLUID:
-            dmax = max(dmax, abs(d))
-    return dmax
+            lopsided = np.sqrt(ex * ex + ey * ey) / wsum if wsum > 0.0 else 1.0
+            if lopsided > asymmetry_limit:
+                band[i] = True
+                count += 1
+    return count
 
 
-@numba.njit(parallel=True, cache=True)
+@numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
 def project(
     position,
     velocity_star,
@@ -234,6 +273,7 @@ def project(
 
     Fluid particles only; wall and dummy particles keep the wall velocity (zero).
     """
+    re2 = re * re
     for i in prange(position.shape[0]):
         if kind[i] != FLUID:
             out[i, 0] = 0.0
@@ -256,21 +296,19 @@ def project(
         myy = 0.0
         for k in range(start[i], start[i + 1]):
             j = index[k]
-            if kind[j] == DUMMY:
-                continue
             dx = position[j, 0] - xi
             dy = position[j, 1] - yi
             r2 = dx * dx + dy * dy
-            w = weight(np.sqrt(r2), re)
-            if w == 0.0:
+            if r2 >= re2 or r2 == 0.0 or kind[j] == DUMMY:
                 continue
-            f = w * (pressure[j] - reference) / r2
-            gx += f * dx
-            gy += f * dy
+            w = weight_r2(r2, re, re2, True)
+            f = w / r2
+            gx += f * (pressure[j] - reference) * dx
+            gy += f * (pressure[j] - reference) * dy
             wsum += w
-            mxx += w * dx * dx / r2
-            mxy += w * dx * dy / r2
-            myy += w * dy * dy / r2
+            mxx += f * dx * dx
+            mxy += f * dx * dy
+            myy += f * dy * dy
         det = mxx * myy - mxy * mxy
         if corrected and det > 1e-3 * (mxx + myy) ** 2:
             # first-order consistent: grad = M^-1 sum_j w (P_j - P_i) r_ij / r^2 with the moment
@@ -302,27 +340,28 @@ def velocity_deviation(velocity_ale, velocity, kind):
     return np.sqrt(s / n) if n else 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=SUM_FASTMATH)
 def _direction_sum(position, kind, start, index, re, i):
     """``(sum_j w e_ij, sum_j w)`` over the non-dummy neighbours of ``i`` (kernel eq. 2), with
     ``e_ij`` the unit vector towards ``j``: returns ``(sx, sy, wsum)``."""
     xi = position[i, 0]
     yi = position[i, 1]
+    re2 = re * re
     sx = 0.0
     sy = 0.0
     wsum = 0.0
     for k in range(start[i], start[i + 1]):
         j = index[k]
-        if kind[j] == DUMMY:
-            continue
         dx = position[j, 0] - xi
         dy = position[j, 1] - yi
-        r = np.sqrt(dx * dx + dy * dy)
-        w = weight(r, re)
-        if w == 0.0:
+        r2 = dx * dx + dy * dy
+        if r2 >= re2 or r2 == 0.0 or kind[j] == DUMMY:
             continue
-        sx += w * dx / r
-        sy += w * dy / r
+        r = np.sqrt(r2)
+        w = re / r - 1.0  # eq. (2)
+        f = w / r
+        sx += f * dx
+        sy += f * dy
         wsum += w
     return sx, sy, wsum
 
@@ -387,23 +426,6 @@ def surface_set(
             if covered(position, kind, start, index, re, cone_cosine, i):
                 out_unknown[i] = True
                 count += 1
-    return count
-
-
-@numba.njit(parallel=True, cache=True)
-def surface_band(position, kind, unknown, start, index, re, asymmetry_limit, band):
-    """Mark the fluid particles of the free-surface band: Dirichlet particles of eq. (10) and
-    unknowns whose neighbourhood is one-sided (:func:`asymmetry` above ``asymmetry_limit``).
-    Returns how many were marked."""
-    count = 0
-    for i in prange(position.shape[0]):
-        band[i] = False
-        if kind[i] != FLUID:
-            continue
-        mark = not unknown[i] or asymmetry(position, kind, start, index, re, i) > asymmetry_limit
-        if mark:
-            band[i] = True
-            count += 1
     return count
 
 

@@ -39,7 +39,9 @@ def test_divergence_eq9_exact_for_linear_velocity(lattice, local):
         False,
         density,
         dt,
+        0.1,
         rhs,
+        np.zeros(len(position), bool),
     )
     # rhs = -rho D / dt with D = 1.5 + 0.5
     assert np.allclose(rhs[interior], -density * 2.0 / dt, rtol=1e-10)
@@ -107,7 +109,7 @@ def test_surface_particles_follow_the_particle_velocity(lattice):
     position, kind, start, index, interior, c = lattice
     unknown = np.ones(len(position), bool)
     band = np.zeros(len(position), bool)
-    tied = subflow.surface_band(position, kind, unknown, start, index, RE, 0.2, band)
+    tied = _band(position, kind, unknown, start, index, 0.2, band)
     edge = np.any((position < 1.5 * L0) | (position > 28.5 * L0), axis=1)
     assert np.all(band[edge])  # one-sided neighbourhoods
     assert not np.any(band[interior])  # full neighbourhoods keep u_ALE
@@ -127,12 +129,12 @@ def test_surface_particles_follow_the_particle_velocity(lattice):
         )
     )
     sim.run()
-    band = sim.scratch_bool
+    band = sim.surface_band
     assert sim.surface_tied == band.sum() > 0
     assert np.array_equal(sim.velocity_ale[band], sim.velocity[band])
 
 
-def _tiny(method):
+def _tiny(method, *overrides):
     return load_scene(
         "dambreak",
         [
@@ -141,8 +143,24 @@ def _tiny(method):
             "time.end=0.03",
             "time.output_interval=0.01",
             "snapshots=[0.02]",
+            *overrides,
         ],
     )
+
+
+def test_subflow_tolerance_changes_the_sub_flow_solve_only():
+    tight, loose = (
+        solver.run(_tiny("subflow", f"subflow.tolerance={tol}")) for tol in ("1.0e-10", "1.0e-2")
+    )
+    # the sub-flow moves no particle: the MPS side of the run is bit for bit the same
+    assert np.array_equal(tight.pressure_mps, loose.pressure_mps)
+    assert np.array_equal(tight.particle_x, loose.particle_x)
+    assert loose.subflow_iterations[1:].mean() < tight.subflow_iterations[1:].mean()
+    # P1 is still dry at 0.03 s: compare P_ALE over the particles of the snapshot
+    change = np.abs(loose.particle_pressure - tight.particle_pressure).max()
+    assert 0.0 < change <= 0.01 * np.abs(tight.particle_pressure).max()
+    # unset, it follows the MPS solve's tolerance
+    assert Simulation(_tiny("subflow", "subflow.tolerance=null")).subflow_tolerance == 1.0e-8
 
 
 def test_original_allocates_nothing_for_the_subflow():
@@ -175,9 +193,18 @@ def _source(position, velocity, kind, start, index, c, corrected):
     unknown = np.ones(len(position), bool)
     subflow.source(
         position, velocity, kind, unknown, start, index, RE, c.n0_gradient, False, corrected,
-        1000.0, 1e-3, rhs,
+        1000.0, 1e-3, 0.1, rhs, np.zeros(len(position), bool),
     )  # fmt: skip
     return -rhs * 1e-3 / 1000.0  # D_i
+
+
+def _band(position, kind, unknown, start, index, limit, band):
+    """The free-surface band that subflow.source marks; returns its size."""
+    n = len(position)
+    return subflow.source(
+        position, np.zeros((n, 2)), kind, unknown, start, index, RE, 1.0, False, True, 1000.0,
+        1e-3, limit, np.zeros(n), band,
+    )  # fmt: skip
 
 
 def _project(position, pressure, kind, start, index, c, corrected):
@@ -221,6 +248,23 @@ def test_corrected_operators_equal_printed_ones_on_a_regular_lattice(lattice):
         )
 
 
+def test_band_of_the_source_pass_is_the_asymmetry_criterion(disordered):
+    position, kind, start, index, interior, c = disordered
+    n = len(position)
+    unknown = np.ones(n, bool)
+    unknown[::7] = False  # Dirichlet particles are in the band whatever their neighbourhood
+    band = np.zeros(n, bool)
+    count = _band(position, kind, unknown, start, index, 0.1, band)
+    fluid = kind == FLUID
+    expected = fluid & (
+        ~unknown
+        | np.array([subflow.asymmetry(position, kind, start, index, RE, i) > 0.1 for i in range(n)])
+    )
+    assert np.array_equal(band, expected)
+    assert count == expected.sum()
+    assert 0 < np.count_nonzero(band & unknown) < np.count_nonzero(fluid & unknown)
+
+
 def test_surface_band_takes_the_velocity_of_the_fluid_inside(lattice):
     position, kind, start, index, interior, c = lattice
     n = len(position)
@@ -228,7 +272,7 @@ def test_surface_band_takes_the_velocity_of_the_fluid_inside(lattice):
     top = position[:, 1] > 29 * L0  # the last row: Dirichlet
     unknown[top] = False
     band = np.zeros(n, bool)
-    count = subflow.surface_band(position, kind, unknown, start, index, RE, 0.1, band)
+    count = _band(position, kind, unknown, start, index, 0.1, band)
     edge = np.any((position < 1.5 * L0) | (position > 28.5 * L0), axis=1)
     assert np.all(band[top]) and np.all(band[edge]) and not np.any(band[interior])
     assert count == band.sum()
