@@ -378,11 +378,18 @@ SCENE_SCHEMA: dict[str, Any] = _object(
                     default=0.1,
                 ),
                 "reset_deviation": _number(
-                    "Set u_ALE = u on a particle whose |u_ALE - u| exceeds this times the "
-                    "reference speed sqrt(2 g H) (0 = never). Chosen by measurement, see "
-                    "solver.subflow.",
+                    "Set u_ALE = u on a runaway particle (reset_criterion), with this times "
+                    "the reference speed sqrt(2 g H) as the limit (0 = never). Chosen by "
+                    "measurement, see solver.subflow.",
                     minimum=0,
                     default=1.0,
+                ),
+                "reset_criterion": _enum(
+                    "Runaway particle: speed = |u_ALE| exceeds |u| by more than the limit (a "
+                    "sub-flow stopped at a wall is not reset); deviation = |u_ALE - u| exceeds "
+                    "the limit. Chosen by measurement, see solver.subflow.",
+                    ["speed", "deviation"],
+                    "speed",
                 ),
                 "resync_interval": _integer(
                     "Set u_ALE = u every this many steps; 0 = never (the paper mentions no "

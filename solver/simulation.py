@@ -398,7 +398,11 @@ class Simulation:
                 )
         if sf["reset_deviation"] > 0.0:
             self.subflow_resets += subflow.reset_runaways(
-                self.velocity_ale, self.velocity, self.kind, sf["reset_deviation"] * self.speed_ref
+                self.velocity_ale,
+                self.velocity,
+                self.kind,
+                sf["reset_deviation"] * self.speed_ref,
+                sf["reset_criterion"] == "speed",
             )
 
     def next_dt(self, vmax):

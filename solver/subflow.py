@@ -62,22 +62,30 @@ choice is not clear-cut):
   default) re-synchronises it with the particle velocity.  The drift ``rms|u_ALE - u|`` is written
   per output sample so its size stays visible.
 - Runaway particles.  In splashes and thin sheets the approximate projection can still amplify
-  u_ALE locally.  ``subflow.reset_deviation`` (default 1.0) sets ``u_ALE = u`` on a particle whose
-  ``|u_ALE - u|`` exceeds that many reference speeds ``sqrt(2 g H)`` (:func:`reset_runaways`);
-  the count is written per sample (``subflow_resets``).  Without it the dam break (l0 = 4 mm)
-  stopped at 0.32 s and the T = 1.3 s sloshing tank (5 mm) at 4.2 s; with it both complete.
+  u_ALE locally.  :func:`reset_runaways` sets ``u_ALE = u`` on a runaway particle, with the
+  limit ``subflow.reset_deviation`` (default 1.0) reference speeds ``sqrt(2 g H)``; the count is
+  written per sample (``subflow_resets``).  Without it the dam break (l0 = 4 mm) stopped at
+  0.32 s and the T = 1.3 s sloshing tank (5 mm) at 4.2 s; with it both complete.  Runaway
+  means ``subflow.reset_criterion: speed`` (default): ``|u_ALE| > |u| + limit``, a sub-flow
+  faster than the particle.  ``deviation``, ``|u_ALE - u| > limit``, also resets the sub-flow
+  that eq. (10) has just stopped at a wall while the MPS particles still arrive at 2-3 m/s, and
+  every such reset hands the arriving momentum back for the next step to stop again: on the
+  4 mm dam break to 1 s it reset 1,501 particles (``speed``: 124), and over the first impact at
+  P1 its residual was 1.8 times the MPS one in pascals (``speed``: 0.72 times), its noise
+  measure 0.71 of the MPS one (``speed``: 0.58) and its impulse 22 % low (``speed``: 12 %).
 
 Status (measured, see the open issue): the still-water column is stable and smooth (P_ALE
 within 0.2 % of rho g (h - y) with the surface h it shows, temporal standard deviation 0.06-0.13
-of the MPS pressure's over [1, 4] s), but at impacts P_ALE is as noisy as the MPS pressure
-(dam break, 4 mm: noise measure 0.64 of the MPS one, first-impact impulse 14 % lower).  In
-pascals the P_ALE residual at P1 over the first impact is 2.0-2.2 times the MPS one: P_ALE swings
-from step to step at the impact onset (5 mm: -22 to +37 kPa in the first 15 ms, against 1.6-6.8
-kPa of MPS pressure; with the time step 0.56 times as long, -53 to +46 kPa: it grows as the
-step shrinks, as an instantaneous projection at first contact does), and 31 % of its residual
-energy falls in the 6 % of steps where
-the Dirichlet set beside the probe changes.  After the first 20 ms it is 0.62-0.87 times the MPS
-residual.
+of the MPS pressure's over [1, 4] s).  At impacts P_ALE is quieter than the MPS pressure in
+pascals but not by the factor the paper shows (dam break, 4 mm, P1 sampled every 1 ms, over the
+MPS pressure's first impact, 0.26-0.65 s: residual about the 5 ms moving average 705 Pa against
+974 Pa, noise measure 0.58 of the MPS one, impulse 12 % lower).  What is left comes from the
+impact onset: in the first 20 ms (per step, 4 mm) the P_ALE residual is 3.0 kPa against 2.6 kPa,
+single-step spikes (3 to 14.5 kPa and back) as fluid arrives at the wall and eq. (10) stops it
+within one step, and changes of the Dirichlet set beside the probe, which carry 36 % of the
+residual energy in 3.5 % of the steps; from 40 ms on it is 0.45-0.65 times the MPS residual.
+Neither a free-slip wall in eq. (9), nor surface_set ``mps``, nor hole_density 0.8 lowered the
+residual in pascals by more than 13 %.
 """
 
 import numba
@@ -460,22 +468,30 @@ def extrapolate_band(position, velocity_ale, velocity, kind, band, start, index,
 
 
 @numba.njit(parallel=True, cache=True)
-def reset_runaways(velocity_ale, velocity, kind, limit):
-    """``u_ALE = u`` on the fluid particles where ``|u_ALE - u| > limit`` (m/s); returns how many.
+def reset_runaways(velocity_ale, velocity, kind, limit, excess_speed):
+    """``u_ALE = u`` on the runaway fluid particles; returns how many.
 
-    The sub-flow describes the same flow as the particles, so a deviation far beyond the flow's
-    speed scale is numerical (it starts in splashes and thin sheets, where the approximate
-    projection of eqs. (9)-(11) is not a contraction) and would otherwise grow until the run
-    stops.
+    Runaway: with ``excess_speed``, ``|u_ALE| > |u| + limit`` (the sub-flow is faster than the
+    particle by more than ``limit``, m/s); otherwise ``|u_ALE - u| > limit``.  The sub-flow
+    describes the same flow as the particles, so a sub-flow velocity far beyond the flow's speed
+    scale is numerical (it starts in splashes and thin sheets, where the approximate projection
+    of eqs. (9)-(11) is not a contraction) and would otherwise grow until the run stops.  A
+    sub-flow *slower* than the particle is not: at a wall impact eq. (10) stops the arriving
+    fluid within a step, while the MPS particles are still on their way in.
     """
     count = 0
     limit2 = limit * limit
     for i in prange(velocity.shape[0]):
         if kind[i] != FLUID:
             continue
-        du = velocity_ale[i, 0] - velocity[i, 0]
-        dv = velocity_ale[i, 1] - velocity[i, 1]
-        if du * du + dv * dv > limit2:
+        if excess_speed:
+            speed = np.hypot(velocity[i, 0], velocity[i, 1])
+            runaway = np.hypot(velocity_ale[i, 0], velocity_ale[i, 1]) > speed + limit
+        else:
+            du = velocity_ale[i, 0] - velocity[i, 0]
+            dv = velocity_ale[i, 1] - velocity[i, 1]
+            runaway = du * du + dv * dv > limit2
+        if runaway:
             velocity_ale[i, 0] = velocity[i, 0]
             velocity_ale[i, 1] = velocity[i, 1]
             count += 1

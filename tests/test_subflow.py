@@ -294,9 +294,22 @@ def test_runaway_sub_flow_velocities_are_reset_to_the_particle_velocity():
     kind = np.array([FLUID, FLUID, FLUID, 1], np.int8)
     velocity = np.array([[1.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
     velocity_ale = np.array([[1.5, 0.0], [3.1, 0.0], [0.0, -2.0], [9.0, 9.0]])
-    count = subflow.reset_runaways(velocity_ale, velocity, kind, 2.0)
+    count = subflow.reset_runaways(velocity_ale, velocity, kind, 2.0, False)
     assert count == 1  # only |u_ALE - u| = 2.1 > 2; exactly 2.0 stays, walls are left alone
     assert np.array_equal(velocity_ale, [[1.5, 0.0], [1.0, 0.0], [0.0, -2.0], [9.0, 9.0]])
+
+
+def test_a_sub_flow_stopped_at_a_wall_is_not_a_runaway():
+    kind = np.full(4, FLUID, np.int8)
+    velocity = np.array([[3.0, 0.0], [3.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    # stopped, reversed at the particle's speed, faster by 2.5, faster by exactly 2 (sideways)
+    velocity_ale = np.array([[0.0, 0.0], [-3.0, 0.0], [3.5, 0.0], [0.0, 3.0]])
+    before = velocity_ale.copy()
+    assert subflow.reset_runaways(velocity_ale.copy(), velocity, kind, 2.0, False) == 3
+    count = subflow.reset_runaways(velocity_ale, velocity, kind, 2.0, True)
+    assert count == 1  # speed 3.5 > 1 + 2 only; the stopped and reversed ones keep u_ALE
+    assert np.array_equal(velocity_ale[[0, 1, 3]], before[[0, 1, 3]])
+    assert np.array_equal(velocity_ale[2], velocity[2])
 
 
 def test_holes_in_the_bulk_rejoin_the_unknowns_but_the_surface_stays_dirichlet(lattice):
