@@ -323,7 +323,11 @@ class Simulation:
             sf["convection"],
             self.velocity_star_ale,
         )
-        self.surface_tied = subflow.source(
+        # the MPS solve of this step is done and nothing reads its matrix again, so eq. (10) is
+        # assembled into the same buffers (in the same neighbour pass as its right-hand side)
+        # and set up in the same solver object (work space, aggregation buffers): one set, not
+        # two (0.76 kB per particle less at l0 = 2.5 mm)
+        self.surface_tied = subflow.pressure_system(
             self.position_start,
             self.velocity_star_ale,
             self.kind,
@@ -337,26 +341,16 @@ class Simulation:
             self.density,
             dt,
             sf["surface_asymmetry"],
-            self.rhs_ale,
-            self.surface_band,
-        )
-        pressure.assemble_poisson(
-            self.position_start,
-            self.kind,
-            unknown,
-            self.start,
-            self.index,
             lat.re_laplacian,
             coef,
             self.density * self.scene["mps"]["compressibility"] / dt**2,
+            self.rhs_ale,
+            self.surface_band,
             self.diag,
             self.row_len,
             self.col,
             self.val,
         )
-        # the MPS solve of this step is done and nothing reads its matrix again, so eq. (10) is
-        # assembled into the same buffers and set up in the same solver object (work space,
-        # aggregation buffers): one set, not two (0.76 kB per particle less at l0 = 2.5 mm)
         self.poisson.setup(
             self.diag, self.start, self.row_len, self.col, self.val, unknown, keep_coarse_space=True
         )

@@ -45,7 +45,7 @@ choice is not clear-cut):
   chaotic particle motion; measured on the 4 mm dam break to 0.6 s, 1e-4 instead of 1e-8 leaves
   the particles and the MPS pressure bit for bit the same and changes P_ALE at P1 by at most
   0.0046 % of its peak, with 6.9 instead of 15.1 iterations per step.  The free-surface band
-  (below) is marked in the neighbour pass of :func:`source`.
+  (below) and the matrix are made in the neighbour pass of :func:`pressure_system`.
 - Free surface band.  Nodes with a one-sided neighbourhood make the approximate projection of
   eqs. (9)-(11) unstable: on a disordered arrangement the linear map ``u* -> u^{n+1}`` has
   eigenvalues below -1 (measured -1.34 on the still-water column at l0 = 15 mm after 0.6 s),
@@ -170,7 +170,7 @@ def predict(
 
 
 @numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
-def source(
+def pressure_system(
     position,
     velocity_star,
     kind,
@@ -184,23 +184,37 @@ def source(
     density,
     dt,
     asymmetry_limit,
+    re_laplacian,
+    coef,
+    shift,
     out,
     band,
+    diag,
+    row_len,
+    col,
+    val,
 ):
-    """Eqs. (9)-(10): right-hand side ``-rho D_i / dt`` of ``-lap P_ALE`` on the unknowns.
+    """Eqs. (9)-(10): the system of eq. (10) and the free-surface band, in one neighbour pass.
 
-    ``D_i`` is the divergence model eq. (9) over fluid and wall neighbours, normalised by ``n0``
+    ``out`` gets the right-hand side ``-rho D_i / dt`` of ``-lap P_ALE`` on the unknowns, with
+    ``D_i`` the divergence model eq. (9) over fluid and wall neighbours, normalised by ``n0``
     or, with ``local``, by the local sum of weights; ``corrected`` applies the moment-matrix
-    correction.  The same neighbour pass marks the free-surface band: ``band[i]`` is True for
-    the fluid Dirichlet particles and for the fluid unknowns whose neighbourhood is one-sided
-    (:func:`asymmetry` above ``asymmetry_limit``).  Returns the number of band particles.
+    correction.  ``diag, row_len, col, val`` get the matrix rows of eq. (10) (the Laplacian of
+    eq. (3) with radius ``re_laplacian`` and ``coef = 2d / (lambda n0)``, plus ``shift`` on the
+    diagonal), those of :func:`solver.pressure.assemble_poisson` (the diagonal to round-off: its
+    sum may be reassociated).  ``band[i]`` is True for the fluid Dirichlet particles and for the
+    fluid unknowns whose neighbourhood is one-sided (:func:`asymmetry` above
+    ``asymmetry_limit``).  Returns the number of band particles.
     """
     count = 0
     re2 = re * re
+    re_laplacian2 = re_laplacian * re_laplacian
     for i in prange(position.shape[0]):
         band[i] = False
+        row_len[i] = 0
         if not unknown[i]:
             out[i] = 0.0
+            diag[i] = 1.0
             if kind[i] == FLUID:
                 band[i] = True
                 count += 1
@@ -221,14 +235,27 @@ def source(
         myy = 0.0
         ex = 0.0  # sum_j w e_ij, for the asymmetry
         ey = 0.0
+        d = shift
+        m = start[i]
         for k in range(start[i], start[i + 1]):
             j = index[k]
+            if kind[j] == DUMMY:
+                continue
             dx = position[j, 0] - xi
             dy = position[j, 1] - yi
             r2 = dx * dx + dy * dy
-            if r2 >= re2 or r2 == 0.0 or kind[j] == DUMMY:
+            if r2 >= re_laplacian2 or r2 <= 0.0:
                 continue
             r = np.sqrt(r2)
+            # the matrix row, as in pressure.assemble_poisson
+            a = coef * (re_laplacian / r - 1.0)
+            d += a
+            if unknown[j]:
+                col[m] = j
+                val[m] = -a
+                m += 1
+            if r2 >= re2:
+                continue
             w = re / r - 1.0  # eq. (2)
             ex += w * dx / r
             ey += w * dy / r
@@ -244,14 +271,16 @@ def source(
             mxx += f * dx * dx
             mxy += f * dx * dy
             myy += f * dy * dy
+        diag[i] = d
+        row_len[i] = m - start[i]
         det = mxx * myy - mxy * mxy
         if corrected and det > 1e-3 * (mxx + myy) ** 2:
             # trace of (sum_j w du_ij r_ij^T / r^2) M^-1: exact for a linear velocity field
-            d = (gux * myy - guy * mxy + gvy * mxx - gvx * mxy) / det
+            divergence = (gux * myy - guy * mxy + gvy * mxx - gvx * mxy) / det
         else:
             norm = wsum if local else n0
-            d = DIM * s / norm if norm > 0.0 else 0.0
-        out[i] = -density * d / dt
+            divergence = DIM * s / norm if norm > 0.0 else 0.0
+        out[i] = -density * divergence / dt
         if kind[i] == FLUID:
             lopsided = np.sqrt(ex * ex + ey * ey) / wsum if wsum > 0.0 else 1.0
             if lopsided > asymmetry_limit:

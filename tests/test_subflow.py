@@ -9,7 +9,7 @@ import pytest
 from conftest import L0, RE_LAP, RE_SMALL
 
 import solver
-from solver import subflow
+from solver import pressure, subflow
 from solver.kinds import FLUID
 from solver.neighbours import neighbour_list
 from solver.scene import load_scene
@@ -24,25 +24,8 @@ def test_divergence_eq9_exact_for_linear_velocity(lattice, local):
     x, y = position.T
     velocity = np.column_stack([1.5 * x - 0.2 * y + 0.1, 0.7 * x + 0.5 * y])
     unknown = np.ones(len(position), bool)
-    rhs = np.zeros(len(position))
     density, dt = 1000.0, 1e-3
-    subflow.source(
-        position,
-        velocity,
-        kind,
-        unknown,
-        start,
-        index,
-        RE,
-        c.n0_gradient,
-        local,
-        False,
-        density,
-        dt,
-        0.1,
-        rhs,
-        np.zeros(len(position), bool),
-    )
+    rhs = _system(position, velocity, kind, unknown, start, index, c, local, False)[0]
     # rhs = -rho D / dt with D = 1.5 + 0.5
     assert np.allclose(rhs[interior], -density * 2.0 / dt, rtol=1e-10)
 
@@ -109,7 +92,7 @@ def test_surface_particles_follow_the_particle_velocity(lattice):
     position, kind, start, index, interior, c = lattice
     unknown = np.ones(len(position), bool)
     band = np.zeros(len(position), bool)
-    tied = _band(position, kind, unknown, start, index, 0.2, band)
+    tied = _band(position, kind, unknown, start, index, 0.2, band, c)
     edge = np.any((position < 1.5 * L0) | (position > 28.5 * L0), axis=1)
     assert np.all(band[edge])  # one-sided neighbourhoods
     assert not np.any(band[interior])  # full neighbourhoods keep u_ALE
@@ -188,23 +171,56 @@ def disordered(lattice):
     return moved, kind, start, index, interior, c
 
 
-def _source(position, velocity, kind, start, index, c, corrected):
-    rhs = np.zeros(len(position))
-    unknown = np.ones(len(position), bool)
-    subflow.source(
-        position, velocity, kind, unknown, start, index, RE, c.n0_gradient, False, corrected,
-        1000.0, 1e-3, 0.1, rhs, np.zeros(len(position), bool),
+def _system(position, velocity, kind, unknown, start, index, c, local, corrected, limit=0.1):
+    """subflow.pressure_system at rho = 1000 kg/m3, dt = 1 ms: (rhs, band, count, matrix rows)."""
+    n = len(position)
+    rhs, band, diag, row_len = np.zeros(n), np.zeros(n, bool), np.zeros(n), np.zeros(n, np.int64)
+    col, val = np.zeros(len(index), np.int32), np.zeros(len(index))
+    coef = 4.0 / (c.lambda_laplacian * c.n0_laplacian)
+    count = subflow.pressure_system(
+        position, velocity, kind, unknown, start, index, RE, c.n0_gradient, local, corrected,
+        1000.0, 1e-3, limit, RE_LAP, coef, 2.0, rhs, band, diag, row_len, col, val,
     )  # fmt: skip
+    return rhs, band, count, (diag, row_len, col, val)
+
+
+def _source(position, velocity, kind, start, index, c, corrected):
+    unknown = np.ones(len(position), bool)
+    rhs = _system(position, velocity, kind, unknown, start, index, c, False, corrected)[0]
     return -rhs * 1e-3 / 1000.0  # D_i
 
 
-def _band(position, kind, unknown, start, index, limit, band):
-    """The free-surface band that subflow.source marks; returns its size."""
+def _band(position, kind, unknown, start, index, limit, band, c):
+    """The free-surface band that subflow.pressure_system marks; returns its size."""
+    velocity = np.zeros((len(position), 2))
+    _, marked, count, _ = _system(
+        position, velocity, kind, unknown, start, index, c, False, True, limit
+    )
+    band[:] = marked
+    return count
+
+
+def test_pressure_system_writes_the_rows_of_assemble_poisson(disordered):
+    position, kind, start, index, interior, c = disordered
     n = len(position)
-    return subflow.source(
-        position, np.zeros((n, 2)), kind, unknown, start, index, RE, 1.0, False, True, 1000.0,
-        1e-3, limit, np.zeros(n), band,
-    )  # fmt: skip
+    unknown = np.ones(n, bool)
+    unknown[::5] = False
+    velocity = np.zeros((n, 2))
+    _, _, _, (diag, row_len, col, val) = _system(
+        position, velocity, kind, unknown, start, index, c, False, True
+    )
+    expected = np.zeros(n), np.zeros(n, np.int64), np.zeros(len(index), np.int32)
+    expected_val = np.zeros(len(index))
+    coef = 4.0 / (c.lambda_laplacian * c.n0_laplacian)
+    pressure.assemble_poisson(
+        position, kind, unknown, start, index, RE_LAP, coef, 2.0, *expected, expected_val
+    )
+    assert np.allclose(diag, expected[0], rtol=1e-13) and np.array_equal(row_len, expected[1])
+    for i in range(n):
+        entries = slice(start[i], start[i] + row_len[i])
+        assert np.array_equal(col[entries], expected[2][entries])
+        assert np.array_equal(val[entries], expected_val[entries])
+    assert row_len[interior & unknown].min() > 0
 
 
 def _project(position, pressure, kind, start, index, c, corrected):
@@ -254,7 +270,7 @@ def test_band_of_the_source_pass_is_the_asymmetry_criterion(disordered):
     unknown = np.ones(n, bool)
     unknown[::7] = False  # Dirichlet particles are in the band whatever their neighbourhood
     band = np.zeros(n, bool)
-    count = _band(position, kind, unknown, start, index, 0.1, band)
+    count = _band(position, kind, unknown, start, index, 0.1, band, c)
     fluid = kind == FLUID
     expected = fluid & (
         ~unknown
@@ -272,7 +288,7 @@ def test_surface_band_takes_the_velocity_of_the_fluid_inside(lattice):
     top = position[:, 1] > 29 * L0  # the last row: Dirichlet
     unknown[top] = False
     band = np.zeros(n, bool)
-    count = _band(position, kind, unknown, start, index, 0.1, band)
+    count = _band(position, kind, unknown, start, index, 0.1, band, c)
     edge = np.any((position < 1.5 * L0) | (position > 28.5 * L0), axis=1)
     assert np.all(band[top]) and np.all(band[edge]) and not np.any(band[interior])
     assert count == band.sum()
