@@ -1,7 +1,8 @@
 """The sub-flow kernels (eqs. 8-11) on regular and disordered lattices, and what the method writes.
 
-The sub-flow method is not yet stable in violent runs (see solver/subflow.py and the open issue);
-these tests pin down the discrete operators, the surface band and the outputs.
+These tests pin down the discrete operators, the surface band, the runaway reset, the sub-flow
+tolerance and the outputs; the method's behaviour in whole runs is tested in
+test_subflow_hydrostatic.py and test_subflow_dambreak.py.
 """
 
 import numpy as np
