@@ -85,7 +85,12 @@ single-step spikes (3 to 14.5 kPa and back) as fluid arrives at the wall and eq.
 within one step, and changes of the Dirichlet set beside the probe, which carry 36 % of the
 residual energy in 3.5 % of the steps; from 40 ms on it is 0.45-0.65 times the MPS residual.
 Neither a free-slip wall in eq. (9), nor surface_set ``mps``, nor hole_density 0.8 lowered the
-residual in pascals by more than 13 %.
+residual in pascals by more than 13 %; the band extrapolated over 2.1 l0 instead of 4 l0,
+``surface_velocity: particle`` and no convection term raise it (per step, 4 mm: 1.8, 3.2 and
+1.3 kPa against 1.06 kPa).  At a spike (4 mm, t = 0.261 s) the fluid beside the wall at P1 runs
+up it at 2-4 m/s while its u_ALE still points into the wall at about 1 m/s, the wall particles
+there carry about 30 kPa of P_ALE, and the fluid particles touching the wall are Dirichlet
+(n*/n0 = 0.88-0.90): the pressure falls from 30 kPa to zero within one spacing.
 """
 
 import numba
