@@ -110,7 +110,7 @@ class Simulation:
             self.velocity_start = np.zeros((n, 2))  # u^n of the current step
             self.velocity_star_ale = np.zeros((n, 2))
             self.rhs_ale = np.zeros(n)
-            self.surface_band = np.zeros(n, np.bool_)  # marked by subflow.source
+            self.surface_band = np.zeros(n, np.bool_)  # marked by subflow.pressure_system
             self.unknown_ale = np.zeros(n, np.bool_)
             self.permuted += [
                 "velocity_ale",
