@@ -404,12 +404,25 @@ SCENE_SCHEMA: dict[str, Any] = _object(
                     "tolerance a bit-for-bit question: the 4 mm dam break to 0.6 s at 1e-4 "
                     "instead of 1e-8 leaves every particle and the MPS pressure bit for bit "
                     "the same and changes P_ALE at P1 by at most 0.0046 % of its peak (1e-3: "
-                    "0.041 %, 1e-2: 0.64 %), with 6.9 instead of 15.1 iterations per step. "
-                    "Chosen by measurement.",
+                    "0.041 %, 1e-2: 0.64 %), with 6.9 instead of 15.1 iterations per step "
+                    "(incompressible; with sound_speed 10 m/s: 0.019 %, 1e-3: 2.8 %). Chosen by "
+                    "measurement.",
                     nullable=True,
                     exclusiveMinimum=0,
                     exclusiveMaximum=1,
                     default=1.0e-4,
+                ),
+                "sound_speed": _number(
+                    "Sound speed c of the sub-flow (m/s); 0 = incompressible (eq. 10 with the "
+                    "compressibility term of eq. 6). With c > 0, eq. (10) gets the term "
+                    "(P^{n+1} - P^n) / (c dt)^2 of the continuity equation with kappa = "
+                    "1 / (rho c^2), so that fluid arriving at a wall is stopped over the time "
+                    "sound takes to cross the impact region instead of within one time step. "
+                    "The default is about 3 times the fastest flow of the built-in scenes (2.3 "
+                    "to 3.8 m/s); scale it with the impact speed. Project addition, chosen by "
+                    "measurement, see solver.subflow.",
+                    minimum=0,
+                    default=10.0,
                 ),
                 "clip_negative_pressure": _boolean(
                     "Set negative P_ALE to zero (the sub-flow moves no particle, so it needs no "

@@ -125,6 +125,7 @@ class Simulation:
             self.subflow_tolerance = (
                 scene["pressure_solver"]["tolerance"] if tolerance is None else tolerance
             )
+            self.sound_speed = scene["subflow"]["sound_speed"]  # m/s
         self.rebuilds = 0
         self._rebuild()
 
@@ -277,12 +278,17 @@ class Simulation:
         timers["explicit"] += (t1 - t0) + (t4 - t3)
         timers["neighbours"] += t2 - t1
         if self.subflow:
-            self.subflow_step(dt, gx, gy)
+            self.subflow_step(dt, gx, gy, first=t == 0.0)
             timers["subflow"] += wallclock.perf_counter() - t4
         return iterations, residual, vmax
 
-    def subflow_step(self, dt, gx, gy):
-        """One step of the sub-flow field on the arrangement r^n (eqs. 8-11, solver.subflow)."""
+    def subflow_step(self, dt, gx, gy, first=False):
+        """One step of the sub-flow field on the arrangement r^n (eqs. 8-11, solver.subflow).
+
+        ``first``: the step from t = 0, where P_ALE has no history yet, so eq. (10) is solved
+        without the sub-flow compressibility term (``subflow.sound_speed``) and gives the
+        consistent initial pressure.
+        """
         lat = self.lattice
         sf = self.scene["subflow"]
         ps = self.scene["pressure_solver"]
@@ -306,6 +312,11 @@ class Simulation:
                 unknown,
             )
         coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
+        compressible = self.sound_speed > 0.0 and not first
+        if compressible:
+            shift = 1.0 / (self.sound_speed * dt) ** 2  # rho kappa / dt^2, kappa = 1/(rho c^2)
+        else:
+            shift = self.density * self.scene["mps"]["compressibility"] / dt**2
         subflow.predict(
             self.position_start,
             self.velocity_ale,
@@ -343,7 +354,7 @@ class Simulation:
             sf["surface_asymmetry"],
             lat.re_laplacian,
             coef,
-            self.density * self.scene["mps"]["compressibility"] / dt**2,
+            shift,
             self.rhs_ale,
             self.surface_band,
             self.diag,
@@ -351,6 +362,10 @@ class Simulation:
             self.col,
             self.val,
         )
+        if compressible:
+            # the P^n part of kappa (P^{n+1} - P^n) / dt, on the unknowns only (Dirichlet rows
+            # must keep P_ALE = 0); P^n is the sub-flow pressure of the same particle (node)
+            subflow.add_pressure_history(self.rhs_ale, self.pressure_ale, unknown, shift)
         self.poisson.setup(
             self.diag, self.start, self.row_len, self.col, self.val, unknown, keep_coarse_space=True
         )

@@ -35,8 +35,33 @@ choice is not clear-cut):
   whose MPS particles jitter at 0.13 m/s rms after 0.5 s): with the printed operators the
   gradient of the hydrostatic P_ALE is wrong by a fraction of rho g on the disordered nodes and
   u_ALE picks up the jitter (0.09 m/s rms at 1 s); corrected, it stays at 0.01 m/s.
-- Poisson matrix.  Eq. (10) uses the Laplacian of eq. (3) and the same compressibility term as
-  eq. (6) (relative size ~1e-5; it keeps isolated groups regular without pinning).
+- Poisson matrix.  Eq. (10) uses the Laplacian of eq. (3).  Its compressibility term is our
+  addition to the paper, ``subflow.sound_speed`` (default c = 10 m/s, about 3 times the fastest
+  flow of the built-in scenes; 0 gives the incompressible eq. (10) with the term of eq. (6),
+  relative size ~1e-5).  With c > 0 eq. (10) carries ``kappa (P^{n+1} - P^n) / dt`` of the
+  continuity equation, ``kappa = 1 / (rho c^2)`` (:func:`add_pressure_history`), taken at the
+  node (the node's own P^n; the ALE convection of P is left out).  Why: the incompressible
+  sub-flow stops fluid that reaches a wall within one time step, so at the onset of an impact
+  P_ALE jumped by ``rho Delta u l / dt`` for a step (3 -> 14.5 -> 1.6 kPa at 4 mm), a spike
+  whose size grows as dt shrinks.  With a sound speed the wall stops the fluid over the time
+  sound takes to cross the impact region, with Joukowsky's ``rho c Delta u`` (tested on falling
+  still water: within 11 % at 7.5 mm, first order in l0).  A steady pressure is unchanged (P^n
+  = P^{n+1} cancels), and the first step from t = 0, which has no history, is incompressible
+  (started from P_ALE = 0 instead, still water rings acoustically for more than a second).
+  Measured on the 4 mm dam break (P1 every 1 ms, the MPS first impact, 1 / 2 threads): noise
+  measure 0.31 / 0.29 of the MPS one (incompressible: 0.58 / 0.55), impulse -1.7 / +0.7 %
+  (-12 / -10 %), peak 9.5 kPa (13.1 kPa; MPS 10.4 / 11.0 kPa), 2.9 sub-flow iterations per
+  step instead of 9.3.  The choice of c, swept on that run (1 thread; c in m/s: noise ratio,
+  impulse): 5: 0.21, +18 %; 7.2: 0.25, +4.6 %; 9.6: 0.30, -3.2 %; 10: 0.31, -1.7 %; 14: 0.38,
+  -10 %; 20: 0.42, -11 %; 50: 0.68, -12 %.  In the T = 1.3 s sloshing tank (5 mm, 18 periods)
+  the residual about the 5 ms average during impacts is 0.32-0.46 of the MPS one at 10 m/s
+  (20 m/s: 0.62-1.07; incompressible 1.0-2.4), the largest P_ALE 9.0 and 13.6 kPa (MPS 18.2
+  and 14.1 kPa; incompressible 26.3 and 63.7 kPa), the impulse per period unchanged; the cost
+  is a lower 5 ms-averaged peak (per-period median 2.2-2.3 kPa against 2.3-3.6 kPa
+  incompressible and 3.3-3.8 kPa MPS) and acoustic ringing after each impact at the
+  quarter-wave period of the 6 cm layer, 4 h / c = 24 ms, by up to about 1 kPa.  At half the
+  time step (cfl 0.1; c = 9.6 m/s) the dam-break noise measure is 0.52 of the MPS one
+  (incompressible 1.26).
 - Poisson solve.  What is valid between the two solves of a step is reused: the neighbour list,
   the matrix buffers, the solver's work space and the deflation aggregates of the MPS set-up
   (the unknowns of eq. (10) include those of eq. (6); ``A Z`` and the coarse matrix are formed
@@ -44,7 +69,9 @@ choice is not clear-cut):
   solve's 1e-8: the sub-flow moves no particle, so its solve error cannot grow through the
   chaotic particle motion; measured on the 4 mm dam break to 0.6 s, 1e-4 instead of 1e-8 leaves
   the particles and the MPS pressure bit for bit the same and changes P_ALE at P1 by at most
-  0.0046 % of its peak, with 6.9 instead of 15.1 iterations per step.  The free-surface band
+  0.0046 % of its peak, with 6.9 instead of 15.1 iterations per step (incompressible; with the
+  sound speed of 10 m/s: 0.019 % and 2.8 instead of 6.4 iterations, and 1e-3 would give
+  2.8 %).  The free-surface band
   (below) and the matrix are made in the neighbour pass of :func:`pressure_system`.
 - Free surface band.  Nodes with a one-sided neighbourhood make the approximate projection of
   eqs. (9)-(11) unstable: on a disordered arrangement the linear map ``u* -> u^{n+1}`` has
@@ -74,23 +101,21 @@ choice is not clear-cut):
   P1 its residual was 1.8 times the MPS one in pascals (``speed``: 0.72 times), its noise
   measure 0.71 of the MPS one (``speed``: 0.58) and its impulse 22 % low (``speed``: 12 %).
 
-Status (measured, see the open issue): the still-water column is stable and smooth (P_ALE
-within 0.2 % of rho g (h - y) with the surface h it shows, temporal standard deviation 0.06-0.13
-of the MPS pressure's over [1, 4] s).  At impacts P_ALE is quieter than the MPS pressure in
-pascals but not by the factor the paper shows (dam break, 4 mm, P1 sampled every 1 ms, over the
-MPS pressure's first impact, 0.26-0.65 s: residual about the 5 ms moving average 705 Pa against
-974 Pa, noise measure 0.58 of the MPS one, impulse 12 % lower).  What is left comes from the
-impact onset: in the first 20 ms (per step, 4 mm) the P_ALE residual is 3.0 kPa against 2.6 kPa,
-single-step spikes (3 to 14.5 kPa and back) as fluid arrives at the wall and eq. (10) stops it
-within one step, and changes of the Dirichlet set beside the probe, which carry 36 % of the
-residual energy in 3.5 % of the steps; from 40 ms on it is 0.45-0.65 times the MPS residual.
-Neither a free-slip wall in eq. (9), nor surface_set ``mps``, nor hole_density 0.8 lowered the
-residual in pascals by more than 13 %; the band extrapolated over 2.1 l0 instead of 4 l0,
-``surface_velocity: particle`` and no convection term raise it (per step, 4 mm: 1.8, 3.2 and
-1.3 kPa against 1.06 kPa).  At a spike (4 mm, t = 0.261 s) the fluid beside the wall at P1 runs
-up it at 2-4 m/s while its u_ALE still points into the wall at about 1 m/s, the wall particles
-there carry about 30 kPa of P_ALE, and the fluid particles touching the wall are Dirichlet
-(n*/n0 = 0.88-0.90): the pressure falls from 30 kPa to zero within one spacing.
+Status (measured, issue 3): the still-water column is stable and smooth (P_ALE within 0.2 % of
+rho g (h - y) with the surface h it shows, temporal standard deviation a small fraction of the
+MPS pressure's over [1, 4] s, see tests/test_subflow_hydrostatic.py).  At the dam-break impact
+P_ALE meets the issue's noise measure (at most 1/3 of the MPS one) and impulse (within 10 %)
+with the sub-flow sound speed above; incompressible, what is left is the impact onset: in the
+first 20 ms (per step, 4 mm) the P_ALE residual was 3.0 kPa against 2.6 kPa, from single-step
+spikes as fluid arrives at the wall and from changes of the Dirichlet set beside the probe (36 %
+of the residual energy in 3.5 % of the steps).  Tried against it, incompressible, and not kept
+(per step, 4 mm, residual against 1.06 kPa with the defaults): a free-slip wall in eq. (9),
+surface_set ``mps``, hole_density 0.8 (none lowered it by more than 13 %), the band extrapolated
+over 2.1 l0 instead of 4 l0 (1.8 kPa), ``surface_velocity: particle`` (3.2 kPa), no convection
+term (1.3 kPa).  At a spike (4 mm, t = 0.261 s) the fluid beside the wall at P1 runs up it at
+2-4 m/s while its u_ALE still points into the wall at about 1 m/s, the wall particles there
+carry about 30 kPa of P_ALE, and the fluid particles touching the wall are Dirichlet (n*/n0 =
+0.88-0.90): the pressure falls from 30 kPa to zero within one spacing.
 """
 
 import numba
@@ -292,6 +317,21 @@ def pressure_system(
                 band[i] = True
                 count += 1
     return count
+
+
+@numba.njit(parallel=True, cache=True)
+def add_pressure_history(rhs, pressure, unknown, shift):
+    """The history part of the sub-flow compressibility in eq. (10): ``rhs_i += shift P_i^n``.
+
+    With ``kappa = 1 / (rho c^2)``, the continuity equation ``kappa dP/dt = -div u^{n+1}`` taken
+    at the node, ``kappa (P^{n+1} - P^n) / dt``, turns eq. (10) into
+    ``-lap P^{n+1} + shift P^{n+1} = -rho D / dt + shift P^n`` with ``shift = rho kappa / dt^2
+    = 1 / (c dt)^2``; the matrix carries ``shift`` on its diagonal.  Only the unknowns: the
+    Dirichlet rows keep ``P_ALE = 0``.
+    """
+    for i in prange(rhs.shape[0]):
+        if unknown[i]:
+            rhs[i] += shift * pressure[i]
 
 
 @numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)

@@ -349,3 +349,62 @@ def test_holes_in_the_bulk_rejoin_the_unknowns_but_the_surface_stays_dirichlet(l
     assert out[hole] and count == 1
     assert not np.any(out[top]) and not out[spray]
     assert np.all(out[unknown])
+
+
+def test_pressure_history_enters_the_right_hand_side_of_the_unknowns_only():
+    rhs = np.array([1.0, 2.0, 0.0])
+    pressure = np.array([10.0, 20.0, 30.0])
+    subflow.add_pressure_history(rhs, pressure, np.array([True, False, True]), 0.5)
+    assert np.array_equal(rhs, [6.0, 2.0, 15.0])  # a Dirichlet row keeps P_ALE = 0
+
+
+def test_sound_speed_changes_the_sub_flow_only_and_not_its_first_step():
+    incompressible, compressible = (
+        Simulation(_tiny("subflow", f"subflow.sound_speed={c}")) for c in (0, 4)
+    )
+    for sim in (incompressible, compressible):
+        sim._start()
+    t = 0.0
+    for k in range(30):
+        dt = incompressible.next_dt(0.0)
+        for sim in (incompressible, compressible):
+            sim.step(t, dt, dict(sim.loop.timers))
+        same = np.array_equal(incompressible.pressure_ale, compressible.pressure_ale)
+        # from t = 0 there is no P_ALE history: the first step is the incompressible one
+        assert same == (k == 0)
+        assert np.array_equal(incompressible.position, compressible.position)
+        assert np.array_equal(incompressible.pressure, compressible.pressure)
+        t += dt
+
+
+def _water_hammer(l0):
+    """Still water whose sub-flow starts from P_ALE = 0 at t > 0 (so eq. (10) carries its
+    compressibility term from the first step): the fluid falls, the floor stops it, and the
+    pressure there is Joukowsky's ``rho c Delta u`` with ``Delta u = g t`` until the reflection
+    from the free surface returns at ``2 H / c``.  Returns (t c / H, floor P_ALE / (rho c g t))
+    for the steps up to ``H / c``."""
+    scene = load_scene("hydrostatic", ["method=subflow", "time.end=1", f"resolution.l0={l0}"])
+    sim = Simulation(scene)
+    sim._start()
+    depth = 0.3
+    c = scene["subflow"]["sound_speed"]
+    t, vmax, rows = 1e-9, 0.0, []
+    while t < depth / c:
+        dt = sim.next_dt(vmax)
+        _, _, vmax = sim.step(t, dt, dict(sim.loop.timers))
+        t += dt
+        x = sim.position_start  # the arrangement P_ALE was solved on
+        floor = (sim.kind == FLUID) & (x[:, 1] < 1.01 * l0) & (np.abs(x[:, 0] - 0.15) < 0.05)
+        rows.append((t * c / depth, sim.pressure_ale[floor].mean() / (1000.0 * c * 9.81 * t)))
+    return np.array(rows)
+
+
+def test_compressible_sub_flow_stops_falling_water_with_the_water_hammer_pressure():
+    # measured deficit 1 - P / (rho c g t) at t = 0.8 H / c: 0.19 at 15 mm, 0.11 at 7.5 mm,
+    # 0.06 at 3.75 mm (first order in l0; the same at c dt / l0 = 0.2 instead of 0.8)
+    deficit = {}
+    for l0 in (0.015, 0.0075):
+        rows = _water_hammer(l0)
+        deficit[l0] = 1.0 - rows[np.searchsorted(rows[:, 0], 0.8), 1]
+    assert 0.0 < deficit[0.0075] <= 0.15 and 0.0 < deficit[0.015] <= 0.25
+    assert deficit[0.0075] <= 0.7 * deficit[0.015]  # converges with the spacing

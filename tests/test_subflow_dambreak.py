@@ -6,18 +6,20 @@ both pressures), the residual about the 5 ms centred moving average
 (:func:`solver.analysis.peaks.pressure_noise` without its division by the peak) and the impulse
 (the integral of p over the window) of P_ALE and of the MPS pressure are compared.
 
-Why 4 mm and not coarser: at 10 mm the MPS first impact lasts 2 ms (a few samples), at 8 mm
-P_ALE is as noisy as the MPS pressure (residual 3.7 against 2.0 kPa), and at 5 and 6 mm a
-particle leaves the tank through the wall at 0.27 and 0.46 s (1 thread; the MPS step, the same
-for both methods).
+Why 4 mm (the scene's spacing) and not coarser: at 10 mm the MPS first impact lasts 2 ms (a few
+samples); at 8 mm the first-impact window of the MPS pressure ends after 35 ms, before the
+smoother P_ALE has delivered its impulse (noise measure 0.45 of the MPS one, impulse 1.46 times
+in that window; incompressible 1.07 and 1.27); at 5 and 6 mm a particle leaves the tank through
+the wall at 0.267 s (1 and 2 threads) and 0.465 s (1 thread), in the MPS step, the same for both
+methods.
 
-Measured (1 and 2 threads): P_ALE residual 705 and 941 Pa against 974 and 1446 Pa of MPS
-pressure (0.72 and 0.65 times); impulse ratio 0.88 and 0.90; the issue's relative noise measure
-0.58 and 0.55.  With the earlier runaway reset (``subflow.reset_criterion: deviation``) the
-residual was 1.8 times the MPS one and the impulse 22 % low, so the tolerances below (0.85 times,
-15 %) separate the two.  The issue asks for a relative noise measure of at most 1/3 and an
-impulse within 10 %: the first is not met (strict xfail), the second only in some realizations
-(-10 to -12 %), so the test holds the measured band instead.
+Measured with the defaults (``subflow.sound_speed`` 10 m/s; 1 and 2 threads): P_ALE residual
+275 and 354 Pa against 974 and 1446 Pa of MPS pressure (0.28 and 0.24 times); impulse ratio
+0.983 and 1.007; the issue's relative noise measure 0.31 and 0.29 of the MPS one.
+The incompressible sub-flow (``sound_speed: 0``) gives 0.72 and 0.65 times the residual, impulse
+ratios 0.88 and 0.90 and noise measures 0.58 and 0.55, so the residual tolerance below (0.5
+times) separates the two.  The impulse and the noise measure are held to the issue's 10 % and
+1/3.
 """
 
 import numpy as np
@@ -69,15 +71,14 @@ def test_completes_and_the_impact_is_resolved(impact):
 
 def test_sub_flow_pressure_is_quieter_than_the_mps_pressure_in_pascals(impact):
     _, t, p_ale, p_mps, t0, t1 = impact
-    assert _residual(t, p_ale, t0, t1) <= 0.85 * _residual(t, p_mps, t0, t1)
+    assert _residual(t, p_ale, t0, t1) <= 0.5 * _residual(t, p_mps, t0, t1)
 
 
-def test_first_impact_impulse_of_both_methods_within_the_measured_band(impact):
+def test_first_impact_impulse_of_both_methods_agrees_within_ten_percent(impact):
     _, t, p_ale, p_mps, t0, t1 = impact
-    assert _impulse(t, p_ale, t0, t1) == pytest.approx(_impulse(t, p_mps, t0, t1), rel=0.15)
+    assert _impulse(t, p_ale, t0, t1) == pytest.approx(_impulse(t, p_mps, t0, t1), rel=0.10)
 
 
-@pytest.mark.xfail(strict=True, reason="impact-onset spikes of P_ALE (see module docstring)")
 def test_relative_noise_is_a_third_of_the_original_methods(impact):
     _, t, p_ale, p_mps, t0, t1 = impact
     t1 = max(t1, t0 + 0.02)

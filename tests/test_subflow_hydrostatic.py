@@ -5,19 +5,29 @@ column keeps the original method's jitter (0.13 m/s rms) and expands by 2-3 %; t
 pressure P_ALE on that arrangement must still be hydrostatic and steady.  Tolerances (issue 3):
 
 - averaged over the settled window t in [1, 4] s, P_ALE at each probe is within 1 % of
-  rho g (h - y), with h the hydrostatic surface fitted to the probes (measured: 0.12-0.15 %,
-  slope error 0.14 %, h = 0.3057 m); h must be the surface that is there: within l0 of the
-  water level at the middle gauge (measured 0.3088 m, 3.1 mm above h; the gauge reads the top
+  rho g (h - y), with h the hydrostatic surface fitted to the probes (measured: at most
+  0.15 %, slope error 0.11 %, h = 0.3055 m); h must be the surface that is there: within l0 of
+  the water level at the middle gauge (measured 0.3088 m, 3.3 mm above h; the gauge reads the top
   of the particles, h the pressure's zero) and within 3 % of the initial depth;
 - the temporal standard deviation of P_ALE at each probe is at most 1/5 of that of the MPS
-  pressure of the same run (measured ratios 0.044-0.092);
+  pressure of the same run (measured ratios 0.068-0.10 with the sub-flow sound speed of 10 m/s,
+  0.044-0.092 incompressible; started from P_ALE = 0 instead of the incompressible first step,
+  the column rings acoustically and the ratios are 0.31-0.33);
 - the run completes and no particle is lost.
 
 One requirement is not met and stays a strict xfail: one sub-flow step on the resting initial
-lattice should leave u_ALE at rest to round-off, but the Laplacian of eq. (10) is not the
-product of the divergence and gradient of eqs. (9) and (11), so the first pressure is only
-approximately hydrostatic (measured: |u_ALE| up to 0.107 g dt deep in the column after one
-step); later steps correct it, as the settled averages above show.
+lattice should leave u_ALE at rest to round-off, but the Laplacian of eq. (10) is that of eq. (3),
+not the product of the divergence and gradient of eqs. (9) and (11), so the first pressure is
+only approximately hydrostatic (measured: |u_ALE| up to 0.107 g dt deep in the column, 0.357 g dt
+anywhere, after one step); later steps correct it, as the settled averages above show.  (The
+first step has no P_ALE history, so ``subflow.sound_speed`` does not enter it.)  The exact
+projection does not help either: with eq. (10) built as D G from the corrected operators (a
+scipy prototype on this lattice, 1,874 unknowns, direct solve) one step leaves 0.0023 g dt (at
+the Dirichlet particles in the top corners), but P_ALE on the wall
+particles is not determined by it (up to 1.4e9 Pa, against 3 kPa hydrostatic) and reaches
+0.83 MPa at the fluid particles in the corners; G also has the checkerboard null space of wide
+gradient stencils (|G (-1)^(i+j)| = 1e-12 in the interior).  The wall pressure is what the
+probes read, so D G needs a different wall condition than the MPS step's.
 """
 
 import numpy as np
