@@ -59,7 +59,10 @@ choice is not clear-cut):
   and 14.1 kPa; incompressible 26.3 and 63.7 kPa), the impulse per period unchanged; the cost
   is a lower 5 ms-averaged peak (per-period median 2.2-2.3 kPa against 2.3-3.6 kPa
   incompressible and 3.3-3.8 kPa MPS) and acoustic ringing after each impact at the
-  quarter-wave period of the 6 cm layer, 4 h / c = 24 ms, by up to about 1 kPa.  At half the
+  quarter-wave period of the 6 cm layer, 4 h / c = 24 ms, by up to about 1 kPa (in the dam
+  break, P_ALE dips to -1 kPa at 0.8-0.85 s, after the second impact).  At T = 1.7 s the
+  residual is 0.6-1.0 of the MPS one (incompressible 1.3-2.1), single samples still reach
+  7.5-7.8 kPa (MPS 3.4-4.9 kPa).  At half the
   time step (cfl 0.1; c = 9.6 m/s) the dam-break noise measure is 0.52 of the MPS one
   (incompressible 1.26).
 - Poisson solve.  What is valid between the two solves of a step is reused: the neighbour list,
