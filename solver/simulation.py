@@ -125,7 +125,6 @@ class Simulation:
             self.subflow_tolerance = (
                 scene["pressure_solver"]["tolerance"] if tolerance is None else tolerance
             )
-            self.sound_speed = scene["subflow"]["sound_speed"]  # m/s
         self.rebuilds = 0
         self._rebuild()
 
@@ -312,9 +311,9 @@ class Simulation:
                 unknown,
             )
         coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
-        compressible = self.sound_speed > 0.0 and not first
+        compressible = sf["sound_speed"] > 0.0 and not first
         if compressible:
-            shift = 1.0 / (self.sound_speed * dt) ** 2  # rho kappa / dt^2, kappa = 1/(rho c^2)
+            shift = 1.0 / (sf["sound_speed"] * dt) ** 2  # rho kappa / dt^2, kappa = 1/(rho c^2)
         else:
             shift = self.density * self.scene["mps"]["compressibility"] / dt**2
         subflow.predict(

@@ -386,8 +386,9 @@ def _water_hammer(l0):
     scene = load_scene("hydrostatic", ["method=subflow", "time.end=1", f"resolution.l0={l0}"])
     sim = Simulation(scene)
     sim._start()
-    depth = 0.3
+    depth = max(block["y1"] for block in scene["fluid"]["blocks"])
     c = scene["subflow"]["sound_speed"]
+    rho_g = scene["fluid"]["density"] * scene["gravity"]
     t, vmax, rows = 1e-9, 0.0, []
     while t < depth / c:
         dt = sim.next_dt(vmax)
@@ -395,7 +396,7 @@ def _water_hammer(l0):
         t += dt
         x = sim.position_start  # the arrangement P_ALE was solved on
         floor = (sim.kind == FLUID) & (x[:, 1] < 1.01 * l0) & (np.abs(x[:, 0] - 0.15) < 0.05)
-        rows.append((t * c / depth, sim.pressure_ale[floor].mean() / (1000.0 * c * 9.81 * t)))
+        rows.append((t * c / depth, sim.pressure_ale[floor].mean() / (rho_g * c * t)))
     return np.array(rows)
 
 
