@@ -119,6 +119,25 @@ term (1.3 kPa).  At a spike (4 mm, t = 0.261 s) the fluid beside the wall at P1 
 2-4 m/s while its u_ALE still points into the wall at about 1 m/s, the wall particles there
 carry about 30 kPa of P_ALE, and the fluid particles touching the wall are Dirichlet (n*/n0 =
 0.88-0.90): the pressure falls from 30 kPa to zero within one spacing.
+
+One step from rest (issue 3; "to round-off" withdrawn by issue 17, decision 3).  One sub-flow
+step on the resting initial lattice of the still-water column does not leave u_ALE at rest: its
+largest component is 0.348, 0.357 and 0.360 g dt at l0 = H/20, H/40 and H/80 (in the bottom
+corners), 0.133, 0.107 and 0.197 g dt at least H/4 from the walls and the surface; it does not
+shrink with l0 (tests/test_subflow_hydrostatic.py pins these levels).  Why it is not round-off:
+the Laplacian of eq. (10) is that of eq. (3), not the product D G of the divergence of eq. (9)
+and the gradient of eq. (11).  Its truncated stencils at the surface and at the walls are not
+zero on a linear field, while the divergence of the uniform u* there is zero (surface) or not
+(walls, which carry zero velocity), so the hydrostatic pressure does not solve eq. (10) on that
+lattice and the first P_ALE is only approximately hydrostatic; later steps correct it (the
+settled averages above).  The exact projection does not help either: with eq. (10) built as
+D G from the corrected operators (a scipy prototype on the H/40 lattice, 1,874 unknowns, direct
+solve, not committed) one step leaves 0.0023 g dt (at the Dirichlet particles in the top
+corners), but P_ALE on the wall particles is not determined by it (up to 1.4e9 Pa, against
+3 kPa hydrostatic) and reaches 0.83 MPa at the fluid particles in the corners; G also has the
+checkerboard null space of wide gradient stencils (|G (-1)^(i+j)| = 1e-12 in the interior).
+The probes read the wall pressure, so D G would need a sub-flow wall condition of its own (a
+Neumann wall pressure) instead of the MPS step's.
 """
 
 import numba

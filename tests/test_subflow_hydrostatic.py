@@ -15,19 +15,25 @@ pressure P_ALE on that arrangement must still be hydrostatic and steady.  Tolera
   the column rings acoustically and the ratios are 0.31-0.33);
 - the run completes and no particle is lost.
 
-One requirement is not met and stays a strict xfail: one sub-flow step on the resting initial
-lattice should leave u_ALE at rest to round-off, but the Laplacian of eq. (10) is that of eq. (3),
-not the product of the divergence and gradient of eqs. (9) and (11), so the first pressure is
-only approximately hydrostatic (measured: |u_ALE| up to 0.107 g dt deep in the column, 0.357 g dt
-anywhere, after one step); later steps correct it, as the settled averages above show.  (The
-first step has no P_ALE history, so ``subflow.sound_speed`` does not enter it.)  The exact
-projection does not help either: with eq. (10) built as D G from the corrected operators (a
-scipy prototype on this lattice, 1,874 unknowns, direct solve) one step leaves 0.0023 g dt (at
-the Dirichlet particles in the top corners), but P_ALE on the wall
-particles is not determined by it (up to 1.4e9 Pa, against 3 kPa hydrostatic) and reaches
-0.83 MPa at the fluid particles in the corners; G also has the checkerboard null space of wide
-gradient stencils (|G (-1)^(i+j)| = 1e-12 in the interior).  The wall pressure is what the
-probes read, so D G needs a different wall condition than the MPS step's.
+One sub-flow step on the resting initial lattice does not leave u_ALE at rest to round-off: the
+issue 3 requirement "to round-off" is withdrawn (issue 17, decision 3) and the test below pins
+the level instead.  Measured at the current code, the largest velocity component
+max |u_ALE_x|, |u_ALE_y| over the fluid particles after the first step, in units of g dt (1 and
+2 threads, and subflow.tolerance 1e-4 or 1e-10, agree to 4 digits):
+
+    l0        anywhere in the fluid    at least H/4 from the walls and the surface
+    H/20      0.3476                   0.1330
+    H/40      0.3566                   0.1070
+    H/80      0.3602                   0.1969
+
+(the H/40 row is issue 3's 0.357 and 0.107 g dt; the largest speed |u_ALE| is 0.475, 0.478 and
+0.483 g dt).  It does not shrink with l0.  The largest values are at the fluid particles in the
+bottom corners; deep in the column u_ALE is a smooth downward flow growing from the floor
+towards the surface.  The tolerance is 5 % either way: the step is deterministic up to the
+solver tolerance, so a change of either figure is a change of the method's first step and
+should update docs/still_water.md.  Why it is not round-off, and why the exact projection D G
+does not help with the MPS wall treatment: the solver/subflow.py docstring, "One step from
+rest".  The first step has no P_ALE history, so ``subflow.sound_speed`` does not enter it.
 """
 
 import numpy as np
@@ -71,11 +77,26 @@ def test_subflow_pressure_is_steady_against_the_mps_pressure(still_water):
     assert np.all(ratio.values <= 0.2), ratio.values
 
 
-@pytest.mark.xfail(strict=True, reason="eq. (10) Laplacian is not D G (see module docstring)")
-def test_one_step_on_a_resting_column_leaves_the_subflow_at_rest():
-    sim = Simulation(load_scene("hydrostatic", ["method=subflow", "time.end=0.01"]))
+#: largest |u_ALE| component / (g dt) after one step from rest: l0 divisor of H -> (anywhere,
+#: at least H/4 from the walls and the surface), measured (see the module docstring)
+ONE_STEP_LEVEL = {20: (0.3476, 0.1330), 40: (0.3566, 0.1070), 80: (0.3602, 0.1969)}
+
+
+@pytest.mark.parametrize("division", sorted(ONE_STEP_LEVEL))
+def test_one_step_on_a_resting_column_leaves_the_measured_subflow_velocity(division):
+    depth = 0.3
+    scene = load_scene(
+        "hydrostatic", ["method=subflow", "time.end=0.01", f"resolution.l0={depth / division}"]
+    )
+    sim = Simulation(scene)
     sim._start()
     dt = sim.next_dt(0.0)
     sim.step(0.0, dt, dict(sim.loop.timers))
     fluid = sim.kind == FLUID
-    assert np.abs(sim.velocity_ale[fluid]).max() <= 1e-10 * 9.81 * dt
+    x, y = sim.position_start[fluid].T  # r^0, the resting lattice
+    component = np.abs(sim.velocity_ale[fluid]).max(axis=1) / (scene["gravity"] * dt)
+    length = scene["tank"]["length"]
+    deep = np.minimum.reduce([depth - y, x, length - x, y]) >= depth / 4
+    anywhere, deep_level = ONE_STEP_LEVEL[division]
+    assert component.max() == pytest.approx(anywhere, rel=0.05)
+    assert component[deep].max() == pytest.approx(deep_level, rel=0.05)
