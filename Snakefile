@@ -16,10 +16,10 @@ for rules in sorted(Path(workflow.basedir, "workflow", "rules").glob("*.smk")):
 
 
 rule all:
-    # every run, figure, table and report of the chosen study variant, and the peak-timing
-    # check against the committed baselines
+    # every run, figure, table and report of the chosen study variant, and the statistical
+    # regression check against the committed baselines
     default_target: True
     input:
         "reports/study.html",
         "reports/study.pdf",
-        "reports/data/peak_check.txt",
+        "reports/data/regression_check.txt",

@@ -1,5 +1,6 @@
 """The Snakemake study workflow: DAG per variant, config validation, SLURM profile, lint, and
-the study-level analysis helpers (observed order, peak regression comparison, status parsing).
+the study-level analysis helpers (observed order, ensemble members, status parsing). The band
+check itself is tested in tests/test_statistics.py.
 
 The quick study itself runs end to end in ``.ci/run`` (after pytest), not here.
 """
@@ -10,7 +11,6 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 import yaml
 
@@ -29,9 +29,14 @@ def snakemake(*args, timeout=300):
 
 
 def expected_runs(variant):
-    """results/<case>/<method>/l0_<mm>/run.nc of every case x spacing x method of a variant."""
+    """results/<case>/<method>/l0_<mm>/run.nc of every case x spacing x method of a variant,
+    with the ensemble members ``<case>_member<k>`` of cases with ``realizations``."""
     spec = CONFIG["variants"][variant]
     cases = dict(spec["cases"])
+    for name, case in spec["cases"].items():
+        spacings = case.get("member_spacings_mm", case["spacings_mm"])
+        for k in range(1, case.get("realizations", 1)):
+            cases[f"{name}_member{k}"] = {**case, "spacings_mm": spacings}
     for test, case in spec["stability"].items():
         if "sweep" in case:
             for value in case["sweep"]["values"]:
@@ -57,7 +62,7 @@ def dry_run_outputs(*args):
 def test_dag_has_every_case_spacing_method(variant):
     outputs, text = dry_run_outputs(f"study={variant}")
     assert outputs == expected_runs(variant)
-    for rule in ("study_report", "check_peak_baselines", "fig1_dambreak", "stability_figure"):
+    for rule in ("study_report", "check_baselines", "fig1_dambreak", "stability_figure"):
         assert re.search(rf"^{rule}\s+1$", text, re.M), rule
     jobs = re.search(r"^simulate\s+(\d+)$", text, re.M)
     assert jobs and int(jobs.group(1)) == len(expected_runs(variant))
@@ -151,38 +156,42 @@ def test_parse_status():
     assert parsed["failure_reason"] == "non-finite sub-flow velocity"
 
 
-def _peaks(phase=0.3, pressure=500.0, status="completed"):
-    return pd.DataFrame(
-        {
-            "case": "sloshing_T1.3",
-            "method": "original",
-            "l0_mm": 10.0,
-            "status": status,
-            "period_index": [0, 1],
-            "primary_phase": [phase, 0.98],
-            "primary_pressure": [pressure, 400.0],
-            "secondary_phase": [np.nan, 0.5],
-            "secondary_pressure": [np.nan, 100.0],
-        }
-    )
+def test_baseline_ensemble_runs_only_the_regression_cases_with_their_own_seeds():
+    """`update_baselines` runs `baseline_realizations` members of each regression case at its
+    spacing, with seeds from 1001 (none of them a study member)."""
+    result = snakemake("-n", "-F", "update_baselines", "--config", "study=quick")
+    assert result.returncode == 0, result.stdout + result.stderr
+    runs = set(re.findall(r"(results/\S+/run\.nc)", result.stdout + result.stderr))
+    quick = CONFIG["variants"]["quick"]
+    count = quick["regression"]["baseline_realizations"]
+    expected = {
+        f"results/{case}_member{seed}/{method}/l0_{study.spacing_label(l0)}/run.nc"
+        for case, l0 in quick["regression"]["cases"].items()
+        for seed in range(1001, 1001 + count)
+        for method in quick["methods"]
+    }
+    assert runs == expected
 
 
-def test_compare_peaks_flags_what_moved():
-    base = _peaks()
-    same = study.compare_peaks(_peaks(), base, 0.03, 0.25)
-    assert not same["moved"].any()
-    # the phase wraps: 0.98 -> 0.01 is a change of 0.03 periods
-    wrapped = _peaks()
-    wrapped.loc[1, "primary_phase"] = 0.005
-    assert not study.compare_peaks(wrapped, base, 0.03, 0.25)["moved"].any()
-    moved = study.compare_peaks(_peaks(phase=0.4, pressure=800.0), base, 0.03, 0.25)
-    assert set(moved.loc[moved["moved"], "quantity"]) == {"primary_phase", "primary_pressure"}
-    text = study.regression_report(moved)
-    assert "2 moved" in text and "primary_phase" in text
-    unstable = _peaks(status="unstable: x at t=1")
-    assert "status" in set(
-        study.compare_peaks(unstable, base, 0.03, 0.25).query("moved")["quantity"]
-    )
+def test_regression_case_must_be_a_study_run(tmp_path):
+    config = yaml.safe_load((ROOT / "workflow" / "config" / "config.yaml").read_text())
+    config["variants"]["quick"]["regression"]["cases"]["sloshing_T1.3"] = 7
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(config))
+    result = snakemake("-n", "--configfile", str(path), "--config", "study=quick")
+    text = result.stdout + result.stderr
+    assert result.returncode != 0 and "regression.cases.sloshing_T1.3=7" in text, text
+
+
+def test_members_differ_only_by_the_start_perturbation():
+    case = CONFIG["variants"]["quick"]["cases"]["sloshing_T1.3"]
+    exact = study.build_scene(case, "original", 10)
+    member = study.build_scene({**case, "member": 3}, "original", 10)
+    assert exact["fluid"]["perturbation"] == 0
+    assert member["fluid"]["perturbation"] == study.ENSEMBLE_PERTURBATION
+    assert member["fluid"]["seed"] == 3
+    member["fluid"].update(perturbation=0, seed=exact["fluid"]["seed"])
+    assert member == exact
 
 
 def test_run_overrides_periods_resonance_and_snapshots():
@@ -198,4 +207,5 @@ def test_run_overrides_periods_resonance_and_snapshots():
     assert "method=original" in overrides
     quick = CONFIG["variants"]["quick"]["cases"]["sloshing_T1.3"]
     scene = study.build_scene(quick, "subflow", 10)
-    assert scene["method"] == "subflow" and scene["time"]["end"] == pytest.approx(5.2)
+    assert scene["method"] == "subflow"
+    assert scene["time"]["end"] == pytest.approx(quick["periods"] * 1.3)

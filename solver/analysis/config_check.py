@@ -35,4 +35,26 @@ def validate_study_config(config, schema=SCHEMA):
             f"config error: study={config.get('study')!r} is not one of {names} "
             "(workflow/config/config.yaml)"
         )
+    for name, variant in variants.items():
+        cases = variant["cases"]
+        for case, spec in cases.items():
+            extra = set(map(float, spec.get("member_spacings_mm", []))) - set(
+                map(float, spec["spacings_mm"])
+            )
+            if extra:
+                raise StudyConfigError(
+                    f"config error: variants.{name}.cases.{case}.member_spacings_mm has "
+                    f"{sorted(extra)}, not in its spacings_mm {spec['spacings_mm']}"
+                )
+        for case, l0 in variant["regression"]["cases"].items():
+            if case not in cases:
+                raise StudyConfigError(
+                    f"config error: variants.{name}.regression.cases.{case} is not a case of "
+                    f"variants.{name}.cases ({', '.join(sorted(cases))})"
+                )
+            if float(l0) not in [float(s) for s in cases[case]["spacings_mm"]]:
+                raise StudyConfigError(
+                    f"config error: variants.{name}.regression.cases.{case}={l0:g} is not one "
+                    f"of its spacings_mm {cases[case]['spacings_mm']}"
+                )
     return config

@@ -183,35 +183,73 @@ def fig1_dambreak(run_files, particle_files, stem) -> None:
     save(fig, stem, pd.concat(rows, ignore_index=True) if rows else pd.DataFrame())
 
 
+def _member(ds) -> int:
+    return int(_scene(ds)["fluid"].get("seed", 0)) if _scene(ds)["fluid"].get("perturbation") else 0
+
+
+def _by_method(runs) -> dict[str, list]:
+    """Runs grouped by method, member 0 (the exact lattice) first."""
+    groups: dict[str, list] = {}
+    for ds in sorted(runs, key=_member):
+        groups.setdefault(ds.attrs["method"], []).append(ds)
+    return groups
+
+
 def pressure_history(run_files, probe, stem, title, t_window=None, measured_case=None) -> None:
-    """Fig. 3/6/7 style: probe pressure against time, one line per run (method), with the
+    """Fig. 3/6/7 style: probe pressure against time per method: member 0 (the exact lattice)
+    as a line and, when the runs hold an ensemble, the range of its members as a band; the
     measured series overlaid, aligned by cross-correlation, when ``data/experiments/`` has one
-    for ``measured_case``, and a plain note when it has none."""
+    for ``measured_case``, and a plain note when it has none. For a sloshing tank a second
+    panel shows the phase-averaged pressure over the analysed periods
+    (:func:`study.phase_average_of_case`): the mean of the members and the band of their
+    range (one member: mean +- the standard deviation over the periods)."""
     runs = [_open(f) for f in run_files]
-    fig, ax = plt.subplots(figsize=(9, 3.6))
+    groups = _by_method(runs)
+    sloshing = _scene(runs[0])["motion"]["kind"] == "sway"
+    if sloshing:
+        fig, (ax, ax_phase) = plt.subplots(
+            1, 2, figsize=(12, 3.6), gridspec_kw={"width_ratios": [2.2, 1]}
+        )
+    else:
+        fig, ax = plt.subplots(figsize=(9, 3.6))
     rows = []
-    for ds in runs:
-        t, p = study._probe_series(ds, probe)
+    for method, members in groups.items():
+        colour = METHOD_COLOUR[method]
+        t, p = study._probe_series(members[0], probe)
+        keep = np.ones(t.size, bool)
         if t_window is not None:
             keep = (t >= t_window[0]) & (t <= t_window[1])
-            t, p = t[keep], p[keep]
-        ax.plot(
-            t,
-            p,
-            lw=0.7,
-            color=METHOD_COLOUR[ds.attrs["method"]],
-            label=f"{_label(ds)}, l0={ds.attrs['l0'] * 1000:g} mm",
-        )
+        label = f"{_label(members[0])}, l0={members[0].attrs['l0'] * 1000:g} mm"
+        if len(members) > 1:
+            others = np.array(
+                [np.interp(t, *study._probe_series(ds, probe), right=np.nan) for ds in members]
+            )
+            low, high = np.nanmin(others, axis=0), np.nanmax(others, axis=0)
+            ax.fill_between(t[keep], low[keep], high[keep], color=colour, alpha=0.25, lw=0)
+            label += f" (band: range of {len(members)} members)"
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "series": f"{method} member range",
+                        "time_s": t[keep],
+                        "pressure_pa": high[keep],
+                        "low_pa": low[keep],
+                    }
+                )
+            )
+        ax.plot(t[keep], p[keep], lw=0.7, color=colour, label=label)
         rows.append(
             pd.DataFrame(
                 {
-                    "series": ds.attrs["method"],
-                    "l0_m": ds.attrs["l0"],
-                    "time_s": t,
-                    "pressure_pa": p,
+                    "series": method,
+                    "l0_m": members[0].attrs["l0"],
+                    "time_s": t[keep],
+                    "pressure_pa": p[keep],
                 }
             )
         )
+        if sloshing:
+            rows.append(_phase_panel(ax_phase, method, members, probe))
     note = None
     if measured_case is not None:
         measured = experiments.find_measured_series(measured_case, "P1")
@@ -266,6 +304,39 @@ def pressure_history(run_files, probe, stem, title, t_window=None, measured_case
     ax.set(xlabel="time (s)", ylabel=f"pressure at {probe} (Pa)", title=title)
     ax.legend(fontsize=7, loc="upper right")
     save(fig, stem, pd.concat(rows, ignore_index=True) if rows else pd.DataFrame())
+
+
+def _phase_panel(ax, method, members, probe) -> pd.DataFrame:
+    """The phase-averaged probe pressure of a method's members with its band (see
+    :func:`pressure_history`); returns the data drawn."""
+    case = {"kind": "sloshing", "probe": probe}
+    curves = [study.phase_average_of_case(ds, case) for ds in members]
+    curves = [c for c in curves if len(c)]
+    if not curves:
+        ax.text(0.5, 0.5, f"{METHOD_LABEL[method]}: no analysed period", transform=ax.transAxes)
+        return pd.DataFrame()
+    phase = curves[0]["phase"].to_numpy(float)
+    means = np.array([c["mean_pa"].to_numpy(float) for c in curves])
+    mean = means.mean(axis=0)
+    if len(curves) > 1:
+        low, high, what = means.min(axis=0), means.max(axis=0), f"range of {len(curves)} members"
+    else:
+        std = curves[0]["std_pa"].to_numpy(float)
+        low, high, what = mean - std, mean + std, "+- std over periods"
+    colour = METHOD_COLOUR[method]
+    ax.fill_between(phase, low, high, color=colour, alpha=0.25, lw=0)
+    periods = int(curves[0]["periods"].iloc[0])
+    ax.plot(phase, mean, color=colour, lw=1.0, label=f"{METHOD_LABEL[method]} (band: {what})")
+    ax.set(
+        xlabel="phase (fraction of the forcing period)",
+        ylabel=f"phase-averaged pressure at {probe} (Pa)",
+        title=f"phase average over {periods} analysed periods",
+    )
+    ax.legend(fontsize=6, loc="upper right")
+    return pd.DataFrame(
+        {"series": f"{method} phase average", "phase": phase, "pressure_pa": mean, "low_pa": low}
+        | {"high_pa": high}
+    )
 
 
 def experiments_lag(t_sim, p_sim, measured, period) -> float:
@@ -334,41 +405,63 @@ def fig5_snapshots(particle_files, stem, title) -> None:
     save(fig, stem, pd.concat(rows, ignore_index=True) if rows else pd.DataFrame())
 
 
-def convergence_figure(metrics: pd.DataFrame, stem) -> None:
-    """Each case's metrics against spacing, both methods (log-log where positive)."""
-    cases = list(dict.fromkeys(metrics["case"]))
+#: the statistics drawn against the spacing (a case shows those it has), with their axis labels
+CONVERGENCE_PANELS = {
+    "surge_front_rms": "surge front RMS error (vs Martin & Moyce)",
+    "impact_pressure": "first-impact peak, 5 ms-smoothed (Pa)",
+    "impact_impulse": "first-impact impulse (Pa s)",
+    "hydrostatic_error": "hydrostatic error (vs rho g d)",
+    "primary_pressure_median": "median primary peak, 5 ms-smoothed (Pa)",
+    "impulse_median": "median impulse per period (Pa s)",
+    "primary_phase_median": "median primary-peak phase",
+}
+
+
+def convergence_figure(ensemble: pd.DataFrame, stem) -> None:
+    """Ensemble medians of the load statistics against spacing, both methods, with the
+    ensemble spread (robust standard deviation of the members) as error bars."""
+    cases = list(dict.fromkeys(ensemble["case"]))
     panels = [
-        (c, m) for c in cases for m in dict.fromkeys(metrics.loc[metrics["case"] == c, "metric"])
+        (case, statistic)
+        for case in cases
+        for statistic in CONVERGENCE_PANELS
+        if ((ensemble["case"] == case) & (ensemble["statistic"] == statistic)).any()
     ]
-    ncols = 4
+    ncols = 3
     nrows = max(1, int(math.ceil(len(panels) / ncols)))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.3 * ncols, 2.6 * nrows), squeeze=False)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.0 * ncols, 2.9 * nrows), squeeze=False)
     for ax in axes.flat[len(panels) :]:
         ax.axis("off")
-    for ax, (case, metric) in zip(axes.flat, panels, strict=False):
-        sub = metrics[(metrics["case"] == case) & (metrics["metric"] == metric)]
+    drawn = []
+    for ax, (case, statistic) in zip(axes.flat, panels, strict=False):
+        sub = ensemble[(ensemble["case"] == case) & (ensemble["statistic"] == statistic)]
         for method, group in sub.groupby("method"):
             group = group.sort_values("l0_mm")
-            ax.plot(
+            spread = group["spread"].to_numpy(float)
+            ax.errorbar(
                 group["l0_mm"],
-                group["value"],
-                "o-",
+                group["median"],
+                yerr=np.where(np.isfinite(spread), spread, 0.0),
+                fmt="o-",
                 color=METHOD_COLOUR[method],
-                label=METHOD_LABEL[method],
+                label=f"{METHOD_LABEL[method]} ({int(group['members'].max())} members)",
                 ms=3,
+                capsize=2,
             )
+        drawn.append(sub)
         ax.set_xscale("log")
-        values = sub["value"].to_numpy(float)
-        if np.all(values[np.isfinite(values)] > 0) and np.any(np.isfinite(values)):
-            ax.set_yscale("log")
-        ax.set_title(f"{case}: {metric}", fontsize=7)
-        ax.set_xlabel("l0 (mm)", fontsize=7)
-        ax.tick_params(labelsize=6)
-    if panels:
-        axes.flat[0].legend(fontsize=6)
-    fig.suptitle("Metrics against particle spacing (unstable runs have no value)", fontsize=9)
+        ax.set_title(case, fontsize=8)
+        ax.set_ylabel(CONVERGENCE_PANELS[statistic], fontsize=7)
+        ax.set_xlabel("particle spacing l0 (mm)", fontsize=7)
+        ax.tick_params(labelsize=7)
+        ax.legend(fontsize=6)
+    fig.suptitle(
+        "Ensemble medians against spacing (error bars: ensemble spread, 1.4826 MAD; "
+        "unstable members left out)",
+        fontsize=9,
+    )
     fig.tight_layout()
-    save(fig, stem, metrics)
+    save(fig, stem, pd.concat(drawn, ignore_index=True) if drawn else ensemble.iloc[:0])
 
 
 def work_precision_figure(points: pd.DataFrame, stem) -> None:
@@ -384,11 +477,14 @@ def work_precision_figure(points: pd.DataFrame, stem) -> None:
         for method, group in sub.groupby("method"):
             group = group.sort_values("wall_time_s")
             ok = np.isfinite(group["error"]) & (group["error"] > 0)
-            ax.plot(
+            bar = group["error_bar"].to_numpy(float)[ok.to_numpy()]
+            ax.errorbar(
                 group["wall_time_s"][ok],
                 group["error"][ok],
-                "o-",
+                yerr=np.where(np.isfinite(bar), np.minimum(bar, 0.9 * group["error"][ok]), 0.0),
+                fmt="o-",
                 ms=4,
+                capsize=2,
                 color=METHOD_COLOUR[method],
                 label=METHOD_LABEL[method],
             )
@@ -416,7 +512,8 @@ def work_precision_figure(points: pd.DataFrame, stem) -> None:
         if positive.any():
             ax.legend(fontsize=6)
     fig.suptitle(
-        "Error against run time (labels: l0 in mm; zero-error and unstable runs left out)",
+        "Error of the ensemble median against run time (labels: l0 in mm; error bars: ensemble "
+        "spread, clipped to the log axis; zero-error points left out)",
         fontsize=9,
     )
     fig.tight_layout()

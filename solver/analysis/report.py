@@ -288,6 +288,25 @@ def _bench_tables(perf: Section, bench: dict[str, pd.DataFrame] | None) -> None:
         )
 
 
+def ensemble_view(ensemble: pd.DataFrame, cases: list[str], statistics: tuple) -> pd.DataFrame:
+    """One row per (case, method, l0_mm) and one column per statistic: the ensemble median
+    with its 10 / 90 percentiles, spread and member count, as text."""
+    sub = ensemble[ensemble["case"].isin(cases) & ensemble["statistic"].isin(statistics)]
+    rows = {}
+    for r in sub.itertuples():
+        key = (r.case, r.method, float(r.l0_mm))
+        text = f"{r.median:.4g} [{r.p10:.3g}, {r.p90:.3g}] +- {r.spread:.2g} (n={r.completed})"
+        rows.setdefault(key, {})[r.statistic] = text
+    table = pd.DataFrame(
+        [{"case": c, "method": m, "l0_mm": h, **v} for (c, m, h), v in sorted(rows.items())]
+    )
+    return (
+        table[["case", "method", "l0_mm", *[s for s in statistics if s in table]]]
+        if rows
+        else table
+    )
+
+
 def _scene_periods(spec: dict) -> tuple[float, float] | None:
     """(forcing periods of the scene file, ramp periods of the case) of a sloshing case."""
     from solver.scene import load_scene
@@ -308,7 +327,7 @@ def build_sections(
     regression_text: str,
     bench: dict[str, pd.DataFrame] | None = None,
 ) -> list[Section]:
-    """The report's sections from the study tables (``runs``, ``convergence``,
+    """The report's sections from the study tables (``runs``, ``ensemble``, ``convergence``,
     ``work_precision``, ``stability``, ``peaks``, ``regression``), the figure PNGs by stem,
     the study variant's configuration and the benchmark tables (:func:`read_bench`, None when
     the variant does not run it)."""
@@ -417,7 +436,14 @@ def build_sections(
         keep = ["case", "method", "l0_mm", "status"] + [
             c for c in impact_cols if dam_runs[c].notna().any()
         ]
-        dam.tables.append(("Dam-break metrics", dam_runs[keep]))
+        dam.tables.append(("Dam-break metrics (member 0)", dam_runs[keep]))
+    ensemble = tables["ensemble"]
+    dam_cases = [n for n, spec in cases.items() if spec["kind"] in ("dambreak", "lobovsky")]
+    impact = ensemble_view(
+        ensemble, dam_cases, ("impact_time", "impact_pressure", "impact_impulse")
+    )
+    if len(impact):
+        dam.tables.append(("First impact: ensemble median [p10, p90], spread, members", impact))
 
     slosh = Section("Sloshing")
     slosh.paragraphs.append(
@@ -446,20 +472,52 @@ def build_sections(
     ):
         if stem in figures:
             slosh.figures.append((figures[stem], caption))
+    slosh.paragraphs.append(
+        "Period statistics: per analysed period the primary and secondary peak of the 5 ms-"
+        "smoothed pressure and the impulse; per run their medians over the periods (circular "
+        "for phases) and 10 / 90 percentiles; per ensemble (members differing only by a 1e-6 l0"
+        " start perturbation, member 0 the exact lattice) the median of the members, their "
+        "10 / 90 percentiles and the spread (1.4826 MAD). A single peak is a realization, "
+        "not a load."
+    )
+    period_stats = ensemble_view(
+        ensemble,
+        sloshing,
+        (
+            "primary_phase_median",
+            "primary_pressure_median",
+            "primary_pressure_p90",
+            "secondary_pressure_median",
+            "impulse_median",
+        ),
+    )
+    if len(period_stats):
+        slosh.tables.append(
+            ("Period statistics: ensemble median [p10, p90], spread, members", period_stats)
+        )
     peaks = tables["peaks"]
     if len(peaks):
-        slosh.tables.append(("Peaks per period (all sloshing runs)", peaks))
+        slosh.tables.append(("Peaks per period (all sloshing runs and members)", peaks))
 
     conv = Section("Convergence")
     conv.paragraphs.append(
-        "Observed order of convergence per case, method and metric. 'reference' says what the "
-        "order is measured against: a measurement (Martin & Moyce) or theory (hydrostatics) "
-        "where one exists, fitted over all spacings; otherwise generalised Richardson "
-        "extrapolation of the three finest runs (no order when the sequence is not monotone)."
+        "Observed order of convergence per case, method and statistic, from the ensemble "
+        "medians. 'reference' says what the order is measured against: a measurement (Martin &"
+        " Moyce) or theory (hydrostatics) where one exists, fitted over all spacings; otherwise"
+        " generalised Richardson extrapolation of the three finest spacings. 'verdict': 'order"
+        " p' when the spacings differ by more than twice their combined ensemble spread, "
+        "'within ensemble spread' when the change with the spacing is not resolved, "
+        "'(1 member)' where the case has no ensemble to tell."
     )
     conv.tables.append(("Observed order", tables["convergence"]))
     if "convergence" in figures:
-        conv.figures.append((figures["convergence"], "Metrics against spacing."))
+        conv.figures.append(
+            (
+                figures["convergence"],
+                "Ensemble medians of the load statistics against spacing; error bars: the "
+                "ensemble spread.",
+            )
+        )
     if "work_precision" in figures:
         conv.figures.append(
             (
@@ -485,12 +543,26 @@ def build_sections(
     if "stability" in figures:
         stab.figures.append((figures["stability"], "Courant sweep outcome and energy histories."))
 
-    reg = Section("Peak-timing regression")
+    reg = Section("Statistical regression")
+    rule = variant["regression"]
+    reg.paragraphs.append(
+        "What is compared: for the regression cases ("
+        + ", ".join(f"{c} at {v:g} mm" for c, v in rule["cases"].items())
+        + ") the median of the current ensemble members of each statistic ("
+        + ", ".join(rule["statistics"])
+        + ") against the baseline ensemble in data/baselines/statistics.csv "
+        f"({rule['baseline_realizations']} members with seeds from 1001, none of them a study "
+        f"member). A statistic moved when it leaves max({rule['k']:g} x baseline spread, "
+        "floor); floors: "
+        + ", ".join(f"{k} {v:g}" for k, v in rule["floors"].items())
+        + " (phase in periods, time in s, pressure and impulse relative). A scene that changed"
+        " (another fingerprint) has no baseline and fails until the baselines are remade "
+        "(snakemake -j2 update_baselines)."
+    )
     reg.paragraphs.append(regression_text)
     regression = tables["regression"]
     if len(regression):
-        moved = regression[regression["moved"].astype(bool)]
-        reg.tables.append(("Moved beyond tolerance", moved if len(moved) else regression.head(0)))
+        reg.tables.append(("Statistics against their baseline bands", regression))
 
     prov = Section("Provenance")
     prov.tables.append(("Versions and machine", provenance(sha)))

@@ -1,6 +1,6 @@
 """Study-level helpers for the Snakemake workflow: run set-up, per-run metrics, convergence.
 
-Used by ``workflow/scripts/*.py``, the peak-timing regression check and the tests alike, so a
+Used by ``workflow/scripts/*.py``, the statistical regression check and the tests alike, so a
 run is set up, and a metric computed, the same way everywhere.
 
 Run set-up
@@ -34,7 +34,7 @@ import pandas as pd
 from scipy import optimize
 
 from solver.analysis import peaks as peak_analysis
-from solver.analysis import reference, theory
+from solver.analysis import reference, statistics, theory
 
 #: columns of the per-run summary table (one row per run)
 RUN_COLUMNS = [
@@ -54,6 +54,11 @@ RUN_COLUMNS = [
 ]
 
 
+#: start displacement of the fluid particles of ensemble members 1, 2, ... (in l0; member 0 is
+#: the exact lattice): a displacement that stands for round-off
+ENSEMBLE_PERTURBATION = 1e-6
+
+
 def spacing_label(l0_mm: float) -> str:
     """The spacing as it appears in result paths (``l0_<label>``): mm, shortest form."""
     return f"{float(l0_mm):g}"
@@ -64,6 +69,9 @@ def run_overrides(case: dict[str, Any], method: str, l0_mm: float) -> list[str]:
     from solver.scene import load_scene
 
     base = list(case.get("set", [])) + [f"method={method}"]
+    member = int(case.get("member", 0))
+    if member:  # an ensemble member: the same scene with its fluid particles displaced
+        base += [f"fluid.perturbation={ENSEMBLE_PERTURBATION:g}", f"fluid.seed={member}"]
     scene = load_scene(case["scene"], base)
     extra = []
     period = None
@@ -164,18 +172,19 @@ def case_metrics(ds, case: dict[str, Any]) -> dict[str, float]:
     """Metrics of one run by its case ``kind`` (NaN where the run ended too early).
 
     * ``dambreak`` (Martin & Moyce geometry): ``surge_front_rms`` (RMS of Z against Martin &
-      Moyce Table 2), ``column_height_rms`` (H against Table 6, back-wall gauge),
-      ``impact_time_s`` / ``impact_peak_pa`` / ``impact_impulse_pa_s`` of the first impact at
-      the probe (:func:`solver.analysis.peaks.first_impact`), ``impact_noise`` (the project's
-      noise measure over the impact, :func:`solver.analysis.peaks.pressure_noise`).
-    * ``lobovsky``: the first-impact metrics at the probe.
-    * ``sloshing``: per complete period after the ramp (:func:`peaks.analyse_periods`) at the
-      probe: mean ``peak_pressure_pa`` (primary peak), circular-mean ``peak_phase`` in [0, 1),
-      mean ``impulse_pa_s`` per period, mean ``peaks_per_period`` and ``peak_interval_s``,
-      ``periods_analysed``, and ``pressure_noise`` over the analysed periods.
+      Moyce Table 2), ``column_height_rms`` (H against Table 6, back-wall gauge) and
+      ``impact_noise`` (the project's noise measure over the first impact at the probe,
+      :func:`solver.analysis.peaks.pressure_noise`).
+    * ``lobovsky``: ``impact_noise``.
+    * ``sloshing``: per complete period after the ramp (:func:`period_table`) at the probe:
+      mean ``peaks_per_period`` and ``peak_interval_s``, and ``pressure_noise`` over the
+      analysed periods.
     * ``hydrostatic``: ``hydrostatic_error``: the largest relative error over the probes of the
       time-mean pressure over the second half of the run against rho g d (d below the initial
       surface), and ``final_max_speed``.
+
+    The load statistics (impact peak, time and impulse; period medians and percentiles of the
+    peaks and impulses) are :func:`run_statistics`.
     """
     kind = case["kind"]
     scene = _scene_of(ds)
@@ -216,23 +225,12 @@ def _dambreak_front(ds, scene) -> dict[str, float]:
 
 
 def _impact(ds, probe: str) -> dict[str, float]:
-    out = dict.fromkeys(
-        ("impact_time_s", "impact_peak_pa", "impact_impulse_pa_s", "impact_noise"), math.nan
-    )
+    out = {"impact_noise": math.nan}
     t, p = _probe_series(ds, probe)
     if t.size < 10 or np.max(p) <= 0.0:
         return out
     try:
-        t0, t1, impulse = peak_analysis.first_impact(t, p)
-    except ValueError:
-        return out
-    window = (t >= t0) & (t <= t1)
-    out.update(
-        impact_time_s=t0,
-        impact_peak_pa=float(np.max(p[window])) if np.any(window) else math.nan,
-        impact_impulse_pa_s=impulse,
-    )
-    try:
+        t0, t1, _ = peak_analysis.first_impact(t, p)
         out["impact_noise"] = peak_analysis.pressure_noise(t, p, t0=t0, t1=max(t1, t0 + 0.02))
     except ValueError:
         pass
@@ -246,7 +244,8 @@ def ramp_end(scene: dict[str, Any]) -> float:
 
 
 def period_table(ds, probe: str) -> pd.DataFrame:
-    """:func:`peaks.analyse_periods` of the probe over the complete periods after the ramp.
+    """:func:`statistics.period_table` of the probe (peaks of the 5 ms-smoothed pressure) over
+    the complete periods after the ramp.
 
     Empty (with the columns) when the run did not reach the end of one period after the ramp.
     """
@@ -256,38 +255,18 @@ def period_table(ds, probe: str) -> pd.DataFrame:
     start = ramp_end(scene)
     if t.size < 3 or t[-1] < start + period - 1e-9:
         return pd.DataFrame(columns=peak_analysis.PERIOD_COLUMNS)
-    return peak_analysis.analyse_periods(t, p, period, start_time=start)
-
-
-def _circular_mean(phases: np.ndarray) -> float:
-    phases = phases[np.isfinite(phases)]
-    if phases.size == 0:
-        return math.nan
-    angle = np.angle(np.mean(np.exp(2j * np.pi * phases)))
-    return float(np.mod(angle / (2 * np.pi), 1.0))
+    return statistics.period_table(t, p, period, start)
 
 
 def _sloshing(ds, scene, probe: str) -> dict[str, float]:
     table = period_table(ds, probe)
-    out = {
-        "peak_pressure_pa": math.nan,
-        "peak_phase": math.nan,
-        "impulse_pa_s": math.nan,
-        "peaks_per_period": math.nan,
-        "peak_interval_s": math.nan,
-        "periods_analysed": float(len(table)),
-        "pressure_noise": math.nan,
-    }
+    out = {"peaks_per_period": math.nan, "peak_interval_s": math.nan, "pressure_noise": math.nan}
     if len(table) == 0:
         return out
+    intervals = table["interval"].to_numpy(float)
     out.update(
-        peak_pressure_pa=float(np.nanmean(table["primary_pressure"])),
-        peak_phase=_circular_mean(table["primary_phase"].to_numpy(float)),
-        impulse_pa_s=float(np.mean(table["impulse"])),
         peaks_per_period=float(np.mean(table["n_peaks"])),
-        peak_interval_s=float(np.nanmean(table["interval"]))
-        if np.any(np.isfinite(table["interval"].to_numpy(float)))
-        else math.nan,
+        peak_interval_s=float(np.nanmean(intervals)) if np.isfinite(intervals).any() else math.nan,
     )
     t, p = _probe_series(ds, probe)
     t0 = float(table["t_start"].iloc[0])
@@ -421,98 +400,6 @@ def observed_order(
     return result
 
 
-def compare_peaks(
-    current: pd.DataFrame,
-    baseline: pd.DataFrame,
-    phase_tolerance: float,
-    pressure_tolerance: float,
-) -> pd.DataFrame:
-    """Compare per-period peak tables with their baseline; one row per checked quantity.
-
-    Both tables have the columns ``case, method, l0_mm, status, period_index, primary_phase,
-    primary_pressure, secondary_phase, secondary_pressure``. Rows are matched on
-    ``(case, method, l0_mm, period_index)``. A phase moved when its wrapped difference exceeds
-    ``phase_tolerance`` (fraction of a period); a magnitude moved when the relative difference
-    exceeds ``pressure_tolerance``; a run moved when its status or its number of periods
-    changed. Returns columns ``case, method, l0_mm, period_index, quantity, baseline, current,
-    difference, tolerance, moved``.
-    """
-    keys = ["case", "method", "l0_key", "period_index"]
-    run_keys = ["case", "method", "l0_key"]
-    current = current.assign(l0_key=current["l0_mm"].map(spacing_label))
-    baseline = baseline.assign(l0_key=baseline["l0_mm"].map(spacing_label))
-    rows = []
-
-    def add(run, period, quantity, base, cur, difference, tolerance, moved):
-        rows.append((*run, period, quantity, base, cur, difference, tolerance, bool(moved)))
-
-    for run, base_run in baseline.groupby(run_keys, sort=True):
-        cur_run = current[
-            (current["case"] == run[0])
-            & (current["method"] == run[1])
-            & (current["l0_key"] == run[2])
-        ]
-        base_status = _status_key(str(base_run["status"].iloc[0]))
-        cur_status = _status_key(str(cur_run["status"].iloc[0])) if len(cur_run) else "missing"
-        add(run, -1, "status", base_status, cur_status, "", "same", base_status != cur_status)
-        base_periods = base_run.dropna(subset=["period_index"])
-        cur_periods = cur_run.dropna(subset=["period_index"])
-        n_base, n_cur = len(base_periods), len(cur_periods)
-        add(run, -1, "periods", n_base, n_cur, n_cur - n_base, 0, n_base != n_cur)
-        merged = base_periods.merge(cur_periods, on=keys, suffixes=("_base", "_cur"))
-        for _, r in merged.iterrows():
-            period = int(r["period_index"])
-            for rank in ("primary", "secondary"):
-                bp, cp = float(r[f"{rank}_phase_base"]), float(r[f"{rank}_phase_cur"])
-                if np.isfinite(bp) or np.isfinite(cp):
-                    diff = float(np.mod(cp - bp + 0.5, 1.0) - 0.5)  # NaN if either is NaN
-                    add(
-                        run,
-                        period,
-                        f"{rank}_phase",
-                        bp,
-                        cp,
-                        diff,
-                        phase_tolerance,
-                        not abs(diff) <= phase_tolerance,
-                    )
-                bm, cm = float(r[f"{rank}_pressure_base"]), float(r[f"{rank}_pressure_cur"])
-                if np.isfinite(bm) or np.isfinite(cm):
-                    rel = (cm - bm) / abs(bm) if bm else math.nan
-                    add(
-                        run,
-                        period,
-                        f"{rank}_pressure",
-                        bm,
-                        cm,
-                        rel,
-                        pressure_tolerance,
-                        not abs(rel) <= pressure_tolerance,
-                    )
-    columns = [
-        *run_keys,
-        "period_index",
-        "quantity",
-        "baseline",
-        "current",
-        "difference",
-        "tolerance",
-        "moved",
-    ]
-    table = pd.DataFrame(rows, columns=columns).rename(columns={"l0_key": "l0_mm"})
-    return table
-
-
-def _status_key(status: str) -> str:
-    return (
-        "completed"
-        if status == "completed"
-        else "unstable"
-        if status.startswith("unstable")
-        else status
-    )
-
-
 #: metrics that are already errors against a measurement or theory (reference value 0)
 ERROR_METRICS = {
     "surge_front_rms": "Martin & Moyce (1952) measurement, Table 2",
@@ -524,8 +411,8 @@ ERROR_METRICS = {
 WORK_PRECISION_METRIC = {
     "dambreak": "surge_front_rms",
     "hydrostatic": "hydrostatic_error",
-    "sloshing": "peak_pressure_pa",
-    "lobovsky": "impact_impulse_pa_s",
+    "sloshing": "impulse_median",
+    "lobovsky": "impact_impulse",
 }
 
 
@@ -540,44 +427,82 @@ def runs_table(summaries: list[dict[str, Any]]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def metrics_long(summaries: list[dict[str, Any]]) -> pd.DataFrame:
-    """Long table ``case, method, l0_mm, status, metric, value`` of the case metrics."""
-    rows = [
-        (s["case"], s["method"], s["l0_mm"], s["status"], name, value)
-        for s in summaries
-        for name, value in s["metrics"].items()
-    ]
-    return pd.DataFrame(rows, columns=["case", "method", "l0_mm", "status", "metric", "value"])
+def member_table(summaries: list[dict[str, Any]], run_stats: list[pd.DataFrame]) -> pd.DataFrame:
+    """The member table of :func:`statistics.ensemble_table` for runs of the study: each run's
+    load statistics (:func:`run_statistics`) and case metrics (:func:`case_metrics`)."""
+    tables = []
+    for summary, stats in zip(summaries, run_stats, strict=True):
+        metrics = pd.DataFrame(
+            {"statistic": list(summary["metrics"]), "value": list(summary["metrics"].values())}
+        )
+        both = pd.concat([stats[["statistic", "value"]], metrics], ignore_index=True)
+        tables.append(member_statistics(summary, both))
+    columns = ["case", "method", "l0_mm", "fingerprint", "member", "completed"]
+    return pd.concat(tables, ignore_index=True) if tables else pd.DataFrame(columns=columns)
 
 
-def convergence_table(metrics: pd.DataFrame) -> pd.DataFrame:
-    """Observed order per (case, method, metric): :func:`observed_order`.
+#: statistics left out of the convergence table: percentiles over periods (their medians are
+#: in it) and counts
+NOT_CONVERGED = ("_p10", "_p90", "periods_analysed")
+
+
+def _resolved(values: np.ndarray, spreads: np.ndarray) -> bool | None:
+    """Whether successive spacings differ by more than twice their combined ensemble spread
+    (None when a spread is unknown: a single member)."""
+    if values.size < 2 or not np.all(np.isfinite(spreads)):
+        return None
+    combined = np.sqrt(spreads[1:] ** 2 + spreads[:-1] ** 2)
+    return bool(np.all(np.abs(np.diff(values)) > 2.0 * combined))
+
+
+def convergence_table(ensemble: pd.DataFrame) -> pd.DataFrame:
+    """Observed order per (case, method, statistic) from the ensemble medians
+    (:func:`statistics.ensemble_table`), with their spreads.
 
     Error metrics (:data:`ERROR_METRICS`) are fitted against their reference value 0 (the
-    measurement or theory); every other metric by Richardson extrapolation of the three finest
-    runs. ``reference`` says which; ``finest`` is the value of the finest stable run.
+    measurement or theory); every other statistic by Richardson extrapolation of the three
+    finest spacings (:func:`observed_order`). ``verdict`` says whether it converges:
+    ``order p`` when an order was found and the spacings differ by more than twice their
+    combined ensemble spread, ``within ensemble spread`` when they do not (the change with
+    the spacing is not resolved by the ensemble), ``no order`` otherwise; ``(1 member)``
+    marks a statistic without an ensemble spread.
     """
     rows = []
-    for (case, method, metric), group in metrics.groupby(["case", "method", "metric"], sort=False):
+    table = ensemble[~ensemble["statistic"].str.contains("|".join(NOT_CONVERGED))]
+    for (case, method, statistic), group in table.groupby(
+        ["case", "method", "statistic"], sort=False
+    ):
         group = group.sort_values("l0_mm")
-        if metric == "periods_analysed":
-            continue
-        ref_value = 0.0 if metric in ERROR_METRICS else None
-        result = observed_order(group["l0_mm"], group["value"], ref_value)
-        finite = group[np.isfinite(group["value"].to_numpy(float))]
+        values = group["median"].to_numpy(float)
+        spreads = group["spread"].to_numpy(float)
+        ref_value = 0.0 if statistic in ERROR_METRICS else None
+        result = observed_order(group["l0_mm"], values, ref_value)
+        finite = np.isfinite(values)
+        resolved = _resolved(values[finite], spreads[finite])
+        if resolved is False:
+            verdict = "within ensemble spread"
+        elif np.isfinite(result["order"]):
+            verdict = f"order {result['order']:.2g}"
+        else:
+            verdict = "no order"
+        if resolved is None:
+            verdict += " (1 member)"
         rows.append(
             {
                 "case": case,
                 "method": method,
-                "metric": metric,
+                "statistic": statistic,
+                "members": int(group["members"].max()),
                 "spacings_mm": " ".join(f"{v:g}" for v in group["l0_mm"]),
-                "values": " ".join(f"{v:.4g}" for v in group["value"]),
-                "finest": float(finite["value"].iloc[0]) if len(finite) else math.nan,
-                "reference": ERROR_METRICS.get(metric, "Richardson extrapolation (3 finest)")
+                "medians": " ".join(f"{v:.4g}" for v in values),
+                "spreads": " ".join(f"{v:.2g}" for v in spreads),
+                "finest": float(values[finite][0]) if finite.any() else math.nan,
+                "reference": ERROR_METRICS.get(statistic, "Richardson extrapolation (3 finest)")
                 if result["method"] != "none"
                 else "none",
                 "order": result["order"],
                 "extrapolated": result["extrapolated"],
+                "verdict": verdict,
                 "note": result["note"],
             }
         )
@@ -585,45 +510,62 @@ def convergence_table(metrics: pd.DataFrame) -> pd.DataFrame:
 
 
 def work_precision_table(
-    summaries: list[dict[str, Any]], convergence: pd.DataFrame
+    summaries: list[dict[str, Any]], ensemble: pd.DataFrame, convergence: pd.DataFrame
 ) -> pd.DataFrame:
-    """One point per (case, method, spacing): job wall time and the error of the case's metric.
+    """One point per (case, method, spacing): the median job wall time of the members and the
+    error of the case's statistic (:data:`WORK_PRECISION_METRIC`) from its ensemble median.
 
-    For error metrics the error is the metric itself (against measurement or theory); for the
-    others ``|f - f_ref| / |f_ref|`` with f_ref the Richardson-extrapolated value when an order
-    was found, else the finest stable run of the same method (whose own error is then 0 and is
-    left out of the log plot). ``error_definition`` says which.
+    For error metrics the error is the median itself (against measurement or theory); for the
+    others ``|f - f_ref| / |f_ref|`` with f_ref the Richardson-extrapolated value when the
+    statistic converges with an order (:func:`convergence_table`), else the finest spacing's
+    median (whose own error is then 0 and is left out of the log plot). ``error_bar`` is the
+    ensemble spread in the same unit; ``error_definition`` says which reference.
     """
+    wall = pd.DataFrame(
+        [(s["ensemble"], s["method"], float(s["l0_mm"]), s["job_wall_s"]) for s in summaries],
+        columns=["case", "method", "l0_mm", "wall_time_s"],
+    )
+    kinds = {s["ensemble"]: s["kind"] for s in summaries}
     rows = []
-    for s in summaries:
-        metric = WORK_PRECISION_METRIC[s["kind"]]
-        value = s["metrics"].get(metric, math.nan)
-        definition = metric
+    for (case, method, l0_mm), times in wall.groupby(["case", "method", "l0_mm"], sort=False):
+        metric = WORK_PRECISION_METRIC[kinds[case]]
+        row = ensemble[
+            (ensemble["case"] == case)
+            & (ensemble["method"] == method)
+            & (ensemble["l0_mm"].astype(float) == l0_mm)
+            & (ensemble["statistic"] == metric)
+        ]
+        value = float(row["median"].iloc[0]) if len(row) else math.nan
+        spread = float(row["spread"].iloc[0]) if len(row) else math.nan
         if metric in ERROR_METRICS:
-            error = value
+            error, bar = value, spread
             definition = f"{metric} (vs {ERROR_METRICS[metric]})"
         else:
             conv = convergence[
-                (convergence["case"] == s["case"])
-                & (convergence["method"] == s["method"])
-                & (convergence["metric"] == metric)
+                (convergence["case"] == case)
+                & (convergence["method"] == method)
+                & (convergence["statistic"] == metric)
             ]
-            ref, how = math.nan, "finest run"
+            ref, how = math.nan, "finest spacing"
             if len(conv):
-                if np.isfinite(conv["extrapolated"].iloc[0]):
+                converges = str(conv["verdict"].iloc[0]).startswith("order")
+                if converges and np.isfinite(conv["extrapolated"].iloc[0]):
                     ref, how = float(conv["extrapolated"].iloc[0]), "Richardson"
                 else:
                     ref = float(conv["finest"].iloc[0])
-            error = abs(value - ref) / abs(ref) if np.isfinite(ref) and ref else math.nan
-            definition = f"relative error of {metric} vs {how}"
+            ok = np.isfinite(ref) and ref != 0
+            error = abs(value - ref) / abs(ref) if ok else math.nan
+            bar = spread / abs(ref) if ok else math.nan
+            definition = f"relative error of the {metric} vs the {how}"
         rows.append(
             {
-                "case": s["case"],
-                "method": s["method"],
-                "l0_mm": s["l0_mm"],
-                "status": s["status"],
-                "wall_time_s": s["job_wall_s"],
+                "case": case,
+                "method": method,
+                "l0_mm": l0_mm,
+                "members": len(times),
+                "wall_time_s": float(times["wall_time_s"].median()),
                 "error": error,
+                "error_bar": bar,
                 "error_definition": definition,
             }
         )
@@ -653,62 +595,16 @@ def stability_table(summaries: list[dict[str, Any]]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def peak_baseline_rows(summary: dict[str, Any], periods: pd.DataFrame) -> pd.DataFrame:
-    """The per-period peak rows of one sloshing run as stored in ``data/baselines/``."""
-    columns = [
-        "period_index",
-        "primary_phase",
-        "primary_pressure",
-        "secondary_phase",
-        "secondary_pressure",
-    ]
-    head = {
-        "case": summary["case"],
-        "method": summary["method"],
-        "l0_mm": summary["l0_mm"],
-        "status": summary["status"],
-    }
-    if len(periods) == 0:
-        return pd.DataFrame([{**head, **dict.fromkeys(columns, math.nan)}])
-    table = periods[columns].copy()
-    for key, value in reversed(head.items()):
-        table.insert(0, key, value)
-    return table
-
-
-#: columns of :func:`compare_peaks`
-REGRESSION_COLUMNS = [
-    "case",
-    "method",
-    "l0_mm",
-    "period_index",
-    "quantity",
-    "baseline",
-    "current",
-    "difference",
-    "tolerance",
-    "moved",
-]
-
-
-def regression_report(table: pd.DataFrame) -> str:
-    """Plain-text summary of a :func:`compare_peaks` table: what moved, or that nothing did."""
-    if len(table) == 0:
-        return "no baseline for this study: nothing compared (snakemake update_baselines)"
-    moved = table[table["moved"].astype(bool)]
-    runs = table.groupby(["case", "method", "l0_mm"]).ngroups
-    head = f"{len(table)} quantities of {runs} runs compared; {len(moved)} moved"
-    if len(moved) == 0:
-        return head
-    return head + "\n" + moved.to_string(index=False)
-
-
 def summarise(ds, case_name: str, case: dict[str, Any], l0_mm: float) -> dict[str, Any]:
-    """The summary of one run kept next to it (``summary.json``): :func:`run_summary`, the case
-    ``kind``, the stability ``test`` and ``sweep_value`` (if any), :func:`case_metrics` and
-    :func:`stability_metrics`."""
+    """The summary of one run kept next to it (``summary.json``): :func:`run_summary`, the
+    ensemble it belongs to (``ensemble``: the study case; ``member``; ``fingerprint``:
+    :func:`statistics.scene_fingerprint`), the case ``kind``, the stability ``test`` and
+    ``sweep_value`` (if any), :func:`case_metrics` and :func:`stability_metrics`."""
     summary = run_summary(ds, case_name, ds.attrs["method"], l0_mm)
     summary.update(
+        ensemble=case.get("ensemble", case_name),
+        member=int(case.get("member", 0)),
+        fingerprint=statistics.scene_fingerprint(_scene_of(ds)),
         kind=case["kind"],
         test=case.get("test", ""),
         sweep_value=case.get("sweep_value", math.nan),
@@ -723,6 +619,63 @@ def period_table_of_case(ds, case: dict[str, Any]) -> pd.DataFrame:
     if case["kind"] == "sloshing":
         return period_table(ds, case["probe"])
     return pd.DataFrame(columns=peak_analysis.PERIOD_COLUMNS)
+
+
+def run_statistics(ds, case: dict[str, Any]) -> pd.DataFrame:
+    """The load statistics of one run (:data:`statistics.RUN_STATISTIC_COLUMNS`) by its case
+    ``kind``: period statistics of the probe for ``sloshing``
+    (:func:`statistics.period_statistics`), first-impact statistics for ``dambreak`` and
+    ``lobovsky`` (:func:`statistics.impact_statistics`), none for ``hydrostatic``."""
+    if case["kind"] == "sloshing":
+        return statistics.period_statistics(period_table(ds, case["probe"]))
+    if case["kind"] in ("dambreak", "lobovsky"):
+        return statistics.impact_statistics(*_probe_series(ds, case["probe"]))
+    return pd.DataFrame(columns=statistics.RUN_STATISTIC_COLUMNS)
+
+
+#: columns of :func:`phase_average_of_case`
+PHASE_AVERAGE_COLUMNS = ["phase", "mean_pa", "std_pa", "periods"]
+
+
+def phase_average_of_case(ds, case: dict[str, Any], n_bins: int = 200) -> pd.DataFrame:
+    """The phase-averaged probe pressure of a sloshing run over its analysed periods
+    (:func:`peaks.phase_average` on ``n_bins`` bins: mean and standard deviation over the
+    periods, Pa); empty for other kinds or a run without a complete analysed period."""
+    table = period_table_of_case(ds, case)
+    if len(table) == 0:
+        return pd.DataFrame(columns=PHASE_AVERAGE_COLUMNS)
+    t, p = _probe_series(ds, case["probe"])
+    period = float(_scene_of(ds)["motion"]["period"])
+    phase, mean, std = peak_analysis.phase_average(
+        t, p, period, float(table["t_start"].iloc[0]), n_bins=n_bins
+    )
+    return pd.DataFrame({"phase": phase, "mean_pa": mean, "std_pa": std, "periods": len(table)})
+
+
+def period_rows(summary: dict[str, Any], periods: pd.DataFrame) -> pd.DataFrame:
+    """The per-period table of one run with its ``case, method, l0_mm, member, status``."""
+    head = {key: summary[key] for key in ("case", "method", "l0_mm", "member", "status")}
+    table = periods.copy()
+    for key, value in reversed(head.items()):
+        table.insert(0, key, value)
+    return table
+
+
+def member_statistics(summary: dict[str, Any], run_stats: pd.DataFrame) -> pd.DataFrame:
+    """One run's statistics in the member table of :func:`statistics.ensemble_table`: keyed
+    by its ensemble (the study case), method, spacing, fingerprint and member."""
+    return pd.DataFrame(
+        {
+            "case": summary["ensemble"],
+            "method": summary["method"],
+            "l0_mm": float(summary["l0_mm"]),
+            "fingerprint": summary["fingerprint"],
+            "member": int(summary["member"]),
+            "completed": bool(summary["stable"]),
+            "statistic": run_stats["statistic"],
+            "value": run_stats["value"].astype(float),
+        }
+    )
 
 
 def add_benchmark(summary: dict[str, Any], benchmark_tsv: str) -> dict[str, Any]:

@@ -54,17 +54,46 @@ $defs:
       regression:
         type: object
         additionalProperties: false
-        required: [phase_tolerance, pressure_tolerance]
+        required: [cases, baseline_realizations, k, floors, statistics]
+        description: >-
+          The statistical regression check (solver.analysis.statistics.compare_bands) against
+          data/baselines/statistics.csv: a statistic moved when the median of the current
+          members leaves the baseline ensemble median by more than max(k x spread, floor).
         properties:
-          phase_tolerance:
+          cases:
+            type: object
+            minProperties: 1
+            description: >-
+              Cases checked, name (a key of `cases`) -> the spacing (mm) checked; the baseline
+              ensemble (`snakemake update_baselines`) runs them at that spacing.
+            additionalProperties: {type: number, exclusiveMinimum: 0}
+          baseline_realizations:
+            type: integer
+            minimum: 2
+            description: >-
+              Members of a baseline ensemble (seeds 1001, 1002, ...: none is a study member).
+          k:
             type: number
             exclusiveMinimum: 0
-            maximum: 0.5
-            description: Largest accepted change of a peak phase (fraction of a period).
-          pressure_tolerance:
-            type: number
-            exclusiveMinimum: 0
-            description: Largest accepted relative change of a peak magnitude.
+            description: Band half-width in baseline spreads (robust standard deviations).
+          floors:
+            type: object
+            additionalProperties: false
+            required: [phase, pressure, impulse, time]
+            description: >-
+              Smallest band per statistic family: phase (periods) and time (s) absolute,
+              pressure and impulse relative to the baseline median.
+            properties:
+              phase: {type: number, minimum: 0}
+              pressure: {type: number, minimum: 0}
+              impulse: {type: number, minimum: 0}
+              time: {type: number, minimum: 0}
+          statistics:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: string}
+            description: Statistics compared (names of solver.analysis.study.run_statistics).
   case:
     type: object
     additionalProperties: false
@@ -89,6 +118,21 @@ $defs:
       resonance:
         type: boolean
         description: Force at the linear natural period T_1 of the tank and fill.
+      realizations:
+        type: integer
+        minimum: 1
+        default: 1
+        description: >-
+          Ensemble members of every run of the case: member 0 the exact lattice, member k a
+          start perturbation of 1e-6 l0 with seed k (solver.analysis.study.run_overrides).
+      member_spacings_mm:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0}
+        description: >-
+          The spacings at which members 1, 2, ... run (default all of `spacings_mm`): member 0
+          runs at every spacing; an ensemble at the finest spacings may not fit the budget.
       snapshots:
         type: array
         items: {type: number, minimum: 0}

@@ -2,12 +2,14 @@
 # rejected). Pick a variant with `snakemake -j2 --config study=quick` (default: `default`).
 # Spacings are in mm; a run writes results/<case>/<method>/l0_<mm>/.
 #
-# Budgets measured on the 2-core development machine (1 thread per job, `-j2`): see README.md.
-# The sloshing cases run fewer forcing periods than the scenes' 18 (`default`: a 2-period ramp
-# instead of the scenes' 3, then 2 analysed periods) and `default` stops at l0 = 4 mm: with 3
-# ramp periods and 3.5 mm it took 36 min 21 s from scratch (measured), over the 30-minute
-# budget; 18 periods at 2.5 mm take over an hour per run. `full` runs the scenes' 18 periods
-# at 5, 2.5 and 1.25 mm.
+# Budgets measured on the 2-core development machine (1 thread per job, `-j2`): docs/study.md.
+# The sloshing cases run 12 forcing periods (the scenes' 3-period ramp, then 9 analysed), not
+# the scenes' 18, and `default` stops at l0 = 8 mm, so that the study fits 30 minutes; `full`
+# runs the scenes' 18 periods at 5, 2.5 and 1.25 mm. `realizations: N` runs N ensemble members
+# per run (member 0 the exact lattice, member k a 1e-6 l0 start perturbation with seed k);
+# `member_spacings_mm` limits the members 1.. to some spacings. The statistical regression
+# (`regression`) compares the regression cases with data/baselines/statistics.csv: the quick
+# and default variants share the 10 mm sloshing runs, so one baseline ensemble serves both.
 study: default
 
 variants:
@@ -20,7 +22,7 @@ variants:
     cases:
       dambreak:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [14, 12, 10], end: 0.45,
-         output_interval: 0.002}
+         output_interval: 0.002, realizations: 2}
       dambreak_lobovsky:
         {scene: dambreak_lobovsky, kind: lobovsky, probe: sensor1, spacings_mm: [30], end: 0.8,
          output_interval: 0.004}
@@ -28,10 +30,10 @@ variants:
         {scene: hydrostatic, kind: hydrostatic, probe: d250, spacings_mm: [30, 25, 20], end: 0.5,
          output_interval: 0.01}
       sloshing_T1.3:
-        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [10], periods: 4,
+        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [10], periods: 12,
          output_interval: 0.002}
       sloshing_T1.7:
-        {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [10], periods: 4,
+        {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [10], periods: 12,
          output_interval: 0.002}
     stability:
       courant:
@@ -50,12 +52,21 @@ variants:
         {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [20], periods: 4,
          output_interval: 0.004, resonance: true,
          set: ["fluid.blocks=[{x0: 0.0, y0: 0.0, x1: 0.6, y1: 0.24}]"]}
-    regression: {phase_tolerance: 0.03, pressure_tolerance: 0.25}
+    regression:
+      # the statistical regression check (README, "The study"); k and the floors: see
+      # data/baselines/README.md for the measurements behind them
+      cases: {sloshing_T1.3: 10, sloshing_T1.7: 10, dambreak: 10}
+      baseline_realizations: 8
+      k: 4
+      floors: {phase: 0.02, pressure: 0.05, impulse: 0.02, time: 0.005}
+      statistics: [primary_phase_median, primary_pressure_median, secondary_pressure_median,
+                   impulse_median, impact_time, impact_pressure, impact_impulse]
 
   default:
     description: >-
       The laptop study (under 30 minutes on 2 cores): three spacings per case, sloshing for
-      4 forcing periods (a 2-period ramp + 2 analysed) at 6, 5 and 4 mm (2.5 mm is in `full`).
+      12 forcing periods (a 3-period ramp + 9 analysed) at 12, 10 and 8 mm with two ensemble
+      members at 12 and 10 mm (5, 2.5 and 1.25 mm are in `full`).
     methods: [original, subflow]
     threads: 1
     cases:
@@ -69,11 +80,11 @@ variants:
         {scene: hydrostatic, kind: hydrostatic, probe: d250, spacings_mm: [15, 10, 7.5],
          end: 1.0, output_interval: 0.01}
       sloshing_T1.3:
-        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [6, 5, 4],
-         periods: 4, output_interval: 0.002, set: [motion.ramp_periods=2]}
+        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [12, 10, 8],
+         periods: 12, output_interval: 0.002, realizations: 2, member_spacings_mm: [12, 10]}
       sloshing_T1.7:
-        {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [6, 5, 4],
-         periods: 4, output_interval: 0.002, set: [motion.ramp_periods=2]}
+        {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [12, 10, 8],
+         periods: 12, output_interval: 0.002, realizations: 2, member_spacings_mm: [12, 10]}
     stability:
       courant:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [10], end: 0.6,
@@ -91,7 +102,15 @@ variants:
         {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [15], periods: 6,
          output_interval: 0.002, resonance: true,
          set: ["fluid.blocks=[{x0: 0.0, y0: 0.0, x1: 0.6, y1: 0.24}]"]}
-    regression: {phase_tolerance: 0.03, pressure_tolerance: 0.25}
+    regression:
+      # the statistical regression check (README, "The study"); k and the floors: see
+      # data/baselines/README.md for the measurements behind them
+      cases: {sloshing_T1.3: 10, sloshing_T1.7: 10}
+      baseline_realizations: 8
+      k: 4
+      floors: {phase: 0.02, pressure: 0.05, impulse: 0.02, time: 0.005}
+      statistics: [primary_phase_median, primary_pressure_median, secondary_pressure_median,
+                   impulse_median, impact_time, impact_pressure, impact_impulse]
 
   full:
     description: >-
@@ -133,4 +152,12 @@ variants:
         {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [5], periods: 10,
          output_interval: 0.002, resonance: true,
          set: ["fluid.blocks=[{x0: 0.0, y0: 0.0, x1: 0.6, y1: 0.24}]"]}
-    regression: {phase_tolerance: 0.03, pressure_tolerance: 0.25}
+    regression:
+      # the statistical regression check (README, "The study"); k and the floors: see
+      # data/baselines/README.md for the measurements behind them
+      cases: {sloshing_T1.3: 5, sloshing_T1.7: 5}
+      baseline_realizations: 8
+      k: 4
+      floors: {phase: 0.02, pressure: 0.05, impulse: 0.02, time: 0.005}
+      statistics: [primary_phase_median, primary_pressure_median, secondary_pressure_median,
+                   impulse_median, impact_time, impact_pressure, impact_impulse]

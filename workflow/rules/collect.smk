@@ -1,14 +1,16 @@
-# Study tables from the per-run summaries: runs, metrics, convergence, error against run time,
-# stability, performance.
+# Study tables from the per-run summaries and statistics: runs, members, ensemble statistics,
+# convergence, error against run time, stability, performance.
 
 
 rule study_tables:
     input:
         summaries=run_files("summary.json"),
         benchmarks=run_files("benchmark.tsv"),
+        statistics=run_files("statistics.csv"),
     output:
         runs="reports/data/runs.csv",
-        metrics="reports/data/metrics.csv",
+        members="reports/data/members.csv",
+        ensemble="reports/data/ensemble.csv",
         convergence=report(
             "reports/data/convergence.csv",
             caption="../report/convergence_table.rst",
@@ -20,8 +22,6 @@ rule study_tables:
             caption="../report/stability_table.rst",
             category="Stability",
         ),
-    params:
-        convergence_cases=list(CASES),
     log:
         "reports/logs/study_tables.log",
     script:

@@ -45,7 +45,31 @@ def _expand_stability(tests):
 
 
 STABILITY = _expand_stability(VARIANT["stability"])
-ALL_CASES = {**CASES, **STABILITY}
+REGRESSION = VARIANT["regression"]
+
+
+def _members(case, spec, members):
+    """Ensemble members ``<case>_member<k>`` of a case: the same spec with ``member`` k (a
+    start perturbation with seed k, solver.analysis.study.run_overrides); member 0 is the case
+    itself. Baseline members (seeds from BASELINE_SEED) run only at the regression spacing."""
+    return {f"{case}_member{k}": {**spec, "member": k, "ensemble": case} for k in members}
+
+
+#: seeds of the baseline ensembles start here, so that no study member is a baseline member
+BASELINE_SEED = 1001
+MEMBERS = {}
+for _name, _spec in CASES.items():
+    _spacings = _spec.get("member_spacings_mm", _spec["spacings_mm"])
+    _spec = {**_spec, "spacings_mm": _spacings}
+    MEMBERS.update(_members(_name, _spec, range(1, int(_spec.get("realizations", 1)))))
+BASELINE_MEMBERS = {}
+for _name, _l0 in REGRESSION["cases"].items():
+    _spec = {**CASES[_name], "spacings_mm": [_l0]}
+    _seeds = range(BASELINE_SEED, BASELINE_SEED + int(REGRESSION["baseline_realizations"]))
+    BASELINE_MEMBERS.update(_members(_name, _spec, _seeds))
+#: the study's cases with their ensemble members (the figures and tables of the study)
+ENSEMBLES = {**CASES, **MEMBERS}
+ALL_CASES = {**ENSEMBLES, **STABILITY, **BASELINE_MEMBERS}
 
 
 def run_dir(case, method, l0_mm):
@@ -53,9 +77,10 @@ def run_dir(case, method, l0_mm):
 
 
 def runs(cases=None, kinds=None):
-    """(case, method, l0 label) of every run of the given cases (default: all)."""
+    """(case, method, l0 label) of every run of the given cases (default: the study's, with
+    their members and the stability tests; baseline members only when asked for)."""
     out = []
-    for name, spec in (cases or ALL_CASES).items():
+    for name, spec in (cases or {**ENSEMBLES, **STABILITY}).items():
         if kinds and spec["kind"] not in kinds:
             continue
         for method in METHODS:
@@ -76,9 +101,15 @@ def finest(case):
     return spacing_label(min(CASES[case]["spacings_mm"]))
 
 
-def case_runs(case, filename, spacing=None):
+def case_runs(case, filename, spacing=None, members=False):
+    """Files of a case's runs (both methods; one spacing or all; with its members or not)."""
     labels = [spacing] if spacing else [spacing_label(s) for s in CASES[case]["spacings_mm"]]
-    return [f"{run_dir(case, m, label)}/{filename}" for m in METHODS for label in labels]
+    names = [case] + ([m for m, s in MEMBERS.items() if s["ensemble"] == case] if members else [])
+    out = []
+    for name in names:
+        ran = {spacing_label(s) for s in ALL_CASES[name]["spacings_mm"]}
+        out += [f"{run_dir(name, m, h)}/{filename}" for m in METHODS for h in labels if h in ran]
+    return out
 
 
 def figure_outputs(stem, caption, category):

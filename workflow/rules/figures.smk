@@ -27,7 +27,7 @@ rule fig1_dambreak:
 
 rule fig3_dambreak_pressure:
     input:
-        runs=case_runs("dambreak", "run.nc", finest("dambreak")),
+        runs=case_runs("dambreak", "run.nc", finest("dambreak"), members=True),
     output:
         **figure_outputs("fig3_dambreak_pressure", "../report/fig3.rst", "Dam break"),
     params:
@@ -56,7 +56,7 @@ rule fig5_snapshots:
 
 rule fig6_sloshing_T13:
     input:
-        runs=case_runs("sloshing_T1.3", "run.nc", finest("sloshing_T1.3")),
+        runs=case_runs("sloshing_T1.3", "run.nc", finest("sloshing_T1.3"), members=True),
     output:
         **figure_outputs("fig6_sloshing_T1.3_pressure", "../report/fig6.rst", "Sloshing"),
     params:
@@ -72,7 +72,7 @@ rule fig6_sloshing_T13:
 
 rule fig7_sloshing_T17:
     input:
-        runs=case_runs("sloshing_T1.7", "run.nc", finest("sloshing_T1.7")),
+        runs=case_runs("sloshing_T1.7", "run.nc", finest("sloshing_T1.7"), members=True),
     output:
         **figure_outputs("fig7_sloshing_T1.7_pressure", "../report/fig7.rst", "Sloshing"),
     params:
@@ -88,7 +88,7 @@ rule fig7_sloshing_T17:
 
 rule convergence_figure:
     input:
-        metrics="reports/data/metrics.csv",
+        ensemble="reports/data/ensemble.csv",
     output:
         **figure_outputs("convergence", "../report/convergence.rst", "Convergence"),
     log:

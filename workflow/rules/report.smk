@@ -8,7 +8,8 @@ rule study_report:
         work_precision="reports/data/work_precision.csv",
         stability="reports/data/stability.csv",
         peaks="reports/data/peaks.csv",
-        regression="reports/data/peak_regression.csv",
+        ensemble="reports/data/ensemble.csv",
+        regression="reports/data/regression.csv",
         figures=expand("reports/figures/{stem}.png", stem=FIGURES),
         # the benchmark tables, in the variants that run it (config key `benchmark`)
         bench=(

@@ -1,5 +1,6 @@
 # Solver runs: one job per (case, method, spacing), which also writes the run's summary (status,
-# cost, metrics: solver.analysis.study) and, for sloshing, its per-period peaks. An unstable run
+# cost, metrics: solver.analysis.study), its load statistics (solver.analysis.statistics) and,
+# for sloshing, its per-period peaks and phase-averaged pressure. An unstable run
 # is data: the job succeeds and the netCDF's `status` says why and when the run stopped; only a
 # crash fails the job.
 
@@ -10,6 +11,8 @@ rule simulate:
         particles="results/{case}/{method}/l0_{l0}/particles.nc",
         summary="results/{case}/{method}/l0_{l0}/summary.json",
         periods="results/{case}/{method}/l0_{l0}/periods.csv",
+        statistics="results/{case}/{method}/l0_{l0}/statistics.csv",
+        phase_average="results/{case}/{method}/l0_{l0}/phase_average.csv",
     params:
         case=lambda wildcards: case_of(wildcards),
         checkpoint_interval=config["checkpoint_interval"],

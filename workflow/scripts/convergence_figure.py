@@ -1,11 +1,9 @@
-"""Metrics against spacing from reports/data/metrics.csv."""
+"""Ensemble medians against spacing from reports/data/ensemble.csv."""
 
 import pandas as pd
 
 from solver.analysis import plots
 
 sm = snakemake  # noqa: F821
-metrics = pd.read_csv(sm.input.metrics)
-plots.convergence_figure(
-    metrics[metrics["metric"] != "periods_analysed"], sm.output.png.removesuffix(".png")
-)
+ensemble = pd.read_csv(sm.input.ensemble, dtype={"fingerprint": str})
+plots.convergence_figure(ensemble, sm.output.png.removesuffix(".png"))

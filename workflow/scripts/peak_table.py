@@ -1,4 +1,4 @@
-"""Per-period peaks of every sloshing run, in the baseline format (reports/data/peaks.csv)."""
+"""Per-period peaks of every sloshing run and member (reports/data/peaks.csv)."""
 
 import json
 
@@ -11,8 +11,7 @@ tables = []
 for summary_path, periods_path in zip(sm.input.summaries, sm.input.periods, strict=True):
     with open(summary_path, encoding="utf-8") as stream:
         summary = json.load(stream)
-    periods = pd.read_csv(periods_path)
-    tables.append(study.peak_baseline_rows(summary, periods))
+    tables.append(study.period_rows(summary, pd.read_csv(periods_path)))
 table = pd.concat(tables, ignore_index=True)
 table.to_csv(sm.output[0], index=False, float_format="%.6g")
 with open(sm.log[0], "w", encoding="utf-8") as log:

@@ -1,5 +1,6 @@
 """Run one (case, method, spacing) of the study: set the threads, run the solver, write netCDF,
-then summarise the run (status, cost, case and stability metrics, per-period peaks).
+then summarise the run (status, cost, case and stability metrics, per-period peaks, load
+statistics and the phase-averaged pressure).
 
 An unstable run (the solver's guards stopped it) is written like any other and the job
 succeeds; its ``status`` attribute says why and when. Any exception fails the job.
@@ -66,6 +67,8 @@ with open(sm.log[0], "w", encoding="utf-8") as log:
     print(f"status: {ds.attrs['status']}; {ds.attrs['steps']} steps", file=log, flush=True)
     summary = study.summarise(series, sm.wildcards.case, case, l0)
     study.period_table_of_case(series, case).to_csv(sm.output.periods, index=False)
+    study.run_statistics(series, case).to_csv(sm.output.statistics, index=False)
+    study.phase_average_of_case(series, case).to_csv(sm.output.phase_average, index=False)
     print(json.dumps(summary, indent=1), file=log)
 with open(sm.output.summary, "w", encoding="utf-8") as stream:
     json.dump(summary, stream, indent=1)

@@ -4,17 +4,16 @@ from pathlib import Path
 
 import pandas as pd
 
-from solver.analysis import report, study
+from solver.analysis import report, statistics
 from solver.output import git_revision
 
 sm = snakemake  # noqa: F821
-tables = {
-    name: pd.read_csv(getattr(sm.input, name))
-    for name in ("runs", "convergence", "work_precision", "stability", "peaks", "regression")
-}
+names = ("runs", "ensemble", "convergence", "work_precision", "stability", "peaks", "regression")
+tables = {name: pd.read_csv(getattr(sm.input, name), dtype={"fingerprint": str}) for name in names}
 figures = {Path(png).stem: png for png in sm.input.figures}
 bench = report.read_bench(sm.input.bench) if sm.input.bench else None
-regression_text = study.regression_report(tables["regression"])
+rule = sm.params.variant["regression"]
+regression_text = statistics.band_report(tables["regression"], rule["k"], rule["floors"])
 sections = report.build_sections(
     tables, figures, sm.params.variant, sm.params.study, git_revision(), regression_text, bench
 )

@@ -1,32 +1,40 @@
-"""Collect the per-run summaries into the study tables (reports/data/*.csv)."""
+"""Collect the per-run summaries and statistics into the study tables (reports/data/*.csv)."""
 
 import json
 
-from solver.analysis import study
+import pandas as pd
+
+from solver.analysis import statistics, study
 
 sm = snakemake  # noqa: F821
-summaries = []
-for path, benchmark in zip(sm.input.summaries, sm.input.benchmarks, strict=True):
+summaries, run_stats = [], []
+inputs = zip(sm.input.summaries, sm.input.benchmarks, sm.input.statistics, strict=True)
+for path, benchmark, stats in inputs:
     with open(path, encoding="utf-8") as stream:
         summaries.append(study.add_benchmark(json.load(stream), benchmark))
-convergence_runs = [s for s in summaries if s["case"] in sm.params.convergence_cases]
-stability_runs = [s for s in summaries if s["case"] not in sm.params.convergence_cases]
-# the finest spacing of every convergence case joins the stability table
+    run_stats.append(pd.read_csv(stats))
+# stability tests are their own runs; the study's cases and their ensemble members converge
+study_runs = [i for i, s in enumerate(summaries) if not s.get("test")]
+stability_runs = [s for s in summaries if s.get("test")]
+convergence_runs = [summaries[i] for i in study_runs]
+# the finest spacing of every convergence case (member 0) joins the stability table
 finest = {}
 for s in convergence_runs:
-    key = (s["case"], s["method"])
-    if key not in finest or s["l0_mm"] < finest[key]["l0_mm"]:
+    key = (s["ensemble"], s["method"])
+    if s["member"] == 0 and (key not in finest or s["l0_mm"] < finest[key]["l0_mm"]):
         finest[key] = s
 with open(sm.log[0], "w", encoding="utf-8") as log:
     study.runs_table(summaries).to_csv(sm.output.runs, index=False)
-    metrics = study.metrics_long(convergence_runs)
-    metrics.to_csv(sm.output.metrics, index=False)
-    convergence = study.convergence_table(metrics)
+    members = study.member_table(convergence_runs, [run_stats[i] for i in study_runs])
+    members.to_csv(sm.output.members, index=False)
+    ensemble = statistics.ensemble_table(members)
+    ensemble.to_csv(sm.output.ensemble, index=False)
+    convergence = study.convergence_table(ensemble)
     convergence.to_csv(sm.output.convergence, index=False)
-    study.work_precision_table(convergence_runs, convergence).to_csv(
+    study.work_precision_table(convergence_runs, ensemble, convergence).to_csv(
         sm.output.work_precision, index=False
     )
     study.stability_table(stability_runs + list(finest.values())).to_csv(
         sm.output.stability, index=False
     )
-    print(f"{len(summaries)} runs collected", file=log)
+    print(f"{len(summaries)} runs collected, {len(convergence_runs)} in ensembles", file=log)
