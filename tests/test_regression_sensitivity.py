@@ -9,8 +9,9 @@ change in the code that leaves the scene as it is. What each change moved is in
 docs/statistics.md.
 """
 
+import pandas as pd
 import pytest
-from test_regression_bands import CASE_NAME, L0_MM, METHOD, QUICK, compare, ensemble_of
+from test_regression_bands import BASELINE, CASE_NAME, L0_MM, METHOD, QUICK, compare, ensemble_of
 
 from solver.analysis import statistics
 
@@ -29,20 +30,18 @@ def test_a_change_of_the_physics_leaves_a_band(change):
     base = QUICK["cases"][CASE_NAME]
     case = {**base, "set": list(base.get("set", [])) + CHANGES[change]}
     ensemble = ensemble_of({CASE_NAME: case}, METHOD, L0_MM, QUICK["threads"])
-    table = compare(ensemble.assign(fingerprint=_baseline_fingerprint()))
+    table = compare(ensemble.assign(fingerprint=baseline_fingerprint(CASE_NAME, METHOD, L0_MM)))
     rule = QUICK["regression"]
     assert table["moved"].any(), statistics.band_report(table, rule["k"], rule["floors"])
 
 
-def _baseline_fingerprint():
-    import pandas as pd
-    from test_regression_bands import BASELINE
-
+def baseline_fingerprint(case, method, l0_mm):
+    """The scene fingerprint of the baseline ensemble of (case, method, l0_mm)."""
     baseline = pd.read_csv(BASELINE, dtype={"fingerprint": str})
     rows = baseline[
-        (baseline["case"] == CASE_NAME)
-        & (baseline["method"] == METHOD)
-        & (baseline["l0_mm"] == float(L0_MM))
+        (baseline["case"] == case)
+        & (baseline["method"] == method)
+        & (baseline["l0_mm"] == float(l0_mm))
     ]
     assert rows["fingerprint"].nunique() == 1
     return rows["fingerprint"].iloc[0]

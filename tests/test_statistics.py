@@ -36,15 +36,16 @@ def test_circular_median_wraps_and_ignores_nan():
     assert abs(statistics.wrap_phase(statistics.circular_median([0.98, 0.99, 0.01]))) < 0.03
 
 
-def test_robust_spread_estimates_a_gaussian_standard_deviation():
+def test_spread_is_a_standard_deviation_about_the_median():
     rng = np.random.default_rng(1)
     x = rng.normal(5.0, 2.0, 20000)
-    assert statistics.robust_spread(x) == pytest.approx(2.0, rel=0.03)
-    # a few wild members barely move it (a plain standard deviation would triple)
-    assert statistics.robust_spread(np.concatenate([x, [1e4] * 20])) == pytest.approx(2.0, 0.04)
+    assert statistics.spread(x) == pytest.approx(2.0, rel=0.02)
+    assert statistics.spread([1.0, 2.0, 3.0]) == pytest.approx(1.0)  # sqrt((1 + 0 + 1) / 2)
+    # two modes give a wide spread: a band must not be narrower than the split
+    assert statistics.spread([0.0] * 5 + [1.0] * 3) > 0.5
     phases = np.mod(rng.normal(0.99, 0.01, 2000), 1.0)  # circular_median is O(n^2)
-    assert statistics.robust_spread(phases, phase=True) == pytest.approx(0.01, rel=0.06)
-    assert np.isnan(statistics.robust_spread([1.0]))
+    assert statistics.spread(phases, phase=True) == pytest.approx(0.01, rel=0.05)
+    assert np.isnan(statistics.spread([1.0]))
 
 
 def test_period_statistics_of_a_known_record():
@@ -62,6 +63,7 @@ def test_period_statistics_of_a_known_record():
     expected = 300.0 * PERIOD + (3000.0 + 1200.0) * np.sqrt(2 * np.pi) * 0.01
     assert stats["impulse_median"] == pytest.approx(expected, rel=0.005)
     assert stats["impulse_p10"] <= stats["impulse_median"] <= stats["impulse_p90"]
+    assert stats["impulse_mean"] == pytest.approx(expected, rel=0.005)
 
 
 def test_period_median_resists_one_wild_period():
@@ -119,7 +121,7 @@ def test_ensemble_table_median_percentiles_and_spread():
     table = statistics.ensemble_table(_members([1.0, 2.0, 3.0, 4.0, 100.0]))
     row = table.iloc[0]
     assert row["median"] == 3.0 and row["members"] == 5 and row["completed"] == 5
-    assert row["spread"] == pytest.approx(1.4826 * 1.0)
+    assert row["spread"] == pytest.approx(np.sqrt((4 + 1 + 0 + 1 + 97**2) / 4))
     assert row["p10"] == pytest.approx(1.4) and row["p90"] == pytest.approx(61.6)
     stopped = statistics.ensemble_table(_members([1.0, 2.0, 50.0], completed=[1, 1, 0]))
     assert stopped.iloc[0]["median"] == 1.5 and stopped.iloc[0]["completed"] == 2
@@ -136,7 +138,7 @@ def _check(current_values, baseline_values, statistic="primary_pressure_median",
 def test_band_passes_inside_and_flags_outside():
     rng = np.random.default_rng(3)
     base = list(rng.normal(3000.0, 300.0, 8))
-    spread = statistics.robust_spread(base)
+    spread = statistics.spread(base)
     centre = float(np.median(base))
     assert not _check([centre + 3.5 * spread], base)["moved"].any()
     moved = _check([centre + 4.5 * spread], base)

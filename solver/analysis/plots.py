@@ -412,7 +412,7 @@ CONVERGENCE_PANELS = {
     "impact_impulse": "first-impact impulse (Pa s)",
     "hydrostatic_error": "hydrostatic error (vs rho g d)",
     "primary_pressure_median": "median primary peak, 5 ms-smoothed (Pa)",
-    "impulse_median": "median impulse per period (Pa s)",
+    "impulse_mean": "mean impulse per period (Pa s)",
     "primary_phase_median": "median primary-peak phase",
 }
 
@@ -456,8 +456,8 @@ def convergence_figure(ensemble: pd.DataFrame, stem) -> None:
         ax.tick_params(labelsize=7)
         ax.legend(fontsize=6)
     fig.suptitle(
-        "Ensemble medians against spacing (error bars: ensemble spread, 1.4826 MAD; "
-        "unstable members left out)",
+        "Ensemble medians against spacing (error bars: ensemble spread, the RMS deviation of "
+        "the members from their median; unstable members left out)",
         fontsize=9,
     )
     fig.tight_layout()

@@ -477,8 +477,8 @@ def build_sections(
         "smoothed pressure and the impulse; per run their medians over the periods (circular "
         "for phases) and 10 / 90 percentiles; per ensemble (members differing only by a 1e-6 l0"
         " start perturbation, member 0 the exact lattice) the median of the members, their "
-        "10 / 90 percentiles and the spread (1.4826 MAD). A single peak is a realization, "
-        "not a load."
+        "10 / 90 percentiles and the spread (RMS deviation from the median). A single peak "
+        "is a realization, not a load."
     )
     period_stats = ensemble_view(
         ensemble,
@@ -488,7 +488,7 @@ def build_sections(
             "primary_pressure_median",
             "primary_pressure_p90",
             "secondary_pressure_median",
-            "impulse_median",
+            "impulse_mean",
         ),
     )
     if len(period_stats):

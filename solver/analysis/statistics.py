@@ -26,8 +26,8 @@ Ensemble statistics (:func:`ensemble_table`)
 Members of an ensemble differ only by a start perturbation of the fluid particles
 (``fluid.perturbation`` 1e-6 l0, ``fluid.seed``; member 0 is the exact lattice). For each
 run statistic the ensemble gives the median (circular for phases), the 10 / 90 percentiles and
-the *spread*, the robust standard deviation ``1.4826 x MAD`` of the members about their
-median (Rousseeuw & Croux 1993; circular distances for phases).
+the *spread*, the root-mean-square deviation of the members from their median (circular
+distances for phases, :func:`spread`).
 
 Regression against bands (:func:`compare_bands`)
 -----------------------------------------------
@@ -54,9 +54,6 @@ from solver.analysis import peaks
 
 #: centred moving-average window (s) applied before the peaks are picked
 SMOOTHING = 0.005
-
-#: the consistency factor of the MAD as an estimator of a Gaussian standard deviation
-MAD_TO_SIGMA = peaks.MAD_TO_SIGMA
 
 #: per-period quantities summarised over the periods of a sloshing run
 PERIOD_QUANTITIES = (
@@ -133,18 +130,21 @@ def _quantiles(values: np.ndarray, phase: bool) -> tuple[float, float, float]:
     return centre, float(np.mod(centre + p10, 1.0)), float(np.mod(centre + p90, 1.0))
 
 
-def robust_spread(values: ArrayLike, phase: bool = False) -> float:
-    """``1.4826 x median |x - median(x)|`` (circular distances for phases); NaN for fewer
-    than two finite values."""
+def spread(values: ArrayLike, phase: bool = False) -> float:
+    """The ensemble spread: the root-mean-square deviation of the finite values from their
+    median, ``sqrt(sum (x - median)^2 / (n - 1))`` (circular distances from the circular
+    median for phases); NaN for fewer than two finite values. A standard deviation, not a
+    robust scale: a statistic whose members split between two modes (a primary and a
+    secondary peak of similar height trading places) must get a wide band."""
     x = np.asarray(values, float)
     x = x[np.isfinite(x)]
     if x.size < 2:
         return math.nan
     if phase:
-        deviation = np.abs(wrap_phase(x - circular_median(x)))
+        deviation = wrap_phase(x - circular_median(x))
     else:
-        deviation = np.abs(x - np.median(x))
-    return float(MAD_TO_SIGMA * np.median(deviation))
+        deviation = x - np.median(x)
+    return float(np.sqrt(np.sum(deviation**2) / (x.size - 1)))
 
 
 def summarise_values(values: ArrayLike, phase: bool = False) -> dict[str, float]:
@@ -156,7 +156,7 @@ def summarise_values(values: ArrayLike, phase: bool = False) -> dict[str, float]
         "median": median,
         "p10": p10,
         "p90": p90,
-        "spread": robust_spread(x, phase),
+        "spread": spread(x, phase),
         "count": int(x.size),
     }
 
@@ -183,7 +183,9 @@ def period_statistics(table: pd.DataFrame) -> pd.DataFrame:
     """The run statistics (:data:`RUN_STATISTIC_COLUMNS`) of a :func:`period_table`.
 
     Phases: ``<quantity>_median`` (circular median over the periods). Pressures and the
-    impulse: ``_median``, ``_p10``, ``_p90``. Plus ``periods_analysed``.
+    impulse: ``_median``, ``_p10``, ``_p90``. Plus ``impulse_mean`` (the impulse is close to
+    Gaussian over the periods, and its mean resolves a shift with fewer periods than its
+    median) and ``periods_analysed``.
     """
     rows = []
     for quantity in PERIOD_QUANTITIES:
@@ -194,6 +196,10 @@ def period_statistics(table: pd.DataFrame) -> pd.DataFrame:
         for key in keys:
             name = f"{key} over the analysed periods of the {_NAMES[quantity]}"
             rows.append((f"{quantity}_{key}", summary[key], units, name))
+    mean = float(np.mean(table["impulse"])) if len(table) else math.nan
+    rows.append(
+        ("impulse_mean", mean, "Pa s", f"mean over the analysed periods of the {_NAMES['impulse']}")
+    )
     rows.append(("periods_analysed", float(len(table)), "1", "number of analysed periods"))
     return pd.DataFrame(rows, columns=RUN_STATISTIC_COLUMNS)
 

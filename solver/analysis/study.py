@@ -411,7 +411,7 @@ ERROR_METRICS = {
 WORK_PRECISION_METRIC = {
     "dambreak": "surge_front_rms",
     "hydrostatic": "hydrostatic_error",
-    "sloshing": "impulse_median",
+    "sloshing": "impulse_mean",
     "lobovsky": "impact_impulse",
 }
 

@@ -60,7 +60,7 @@ variants:
       k: 4
       floors: {phase: 0.02, pressure: 0.05, impulse: 0.02, time: 0.005}
       statistics: [primary_phase_median, primary_pressure_median, secondary_pressure_median,
-                   impulse_median, impact_time, impact_pressure, impact_impulse]
+                   impulse_mean, impact_time, impact_pressure, impact_impulse]
 
   default:
     description: >-
@@ -110,7 +110,7 @@ variants:
       k: 4
       floors: {phase: 0.02, pressure: 0.05, impulse: 0.02, time: 0.005}
       statistics: [primary_phase_median, primary_pressure_median, secondary_pressure_median,
-                   impulse_median, impact_time, impact_pressure, impact_impulse]
+                   impulse_mean, impact_time, impact_pressure, impact_impulse]
 
   full:
     description: >-
@@ -160,4 +160,4 @@ variants:
       k: 4
       floors: {phase: 0.02, pressure: 0.05, impulse: 0.02, time: 0.005}
       statistics: [primary_phase_median, primary_pressure_median, secondary_pressure_median,
-                   impulse_median, impact_time, impact_pressure, impact_impulse]
+                   impulse_mean, impact_time, impact_pressure, impact_impulse]

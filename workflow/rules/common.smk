@@ -93,8 +93,14 @@ def run_files(filename, cases=None, kinds=None):
     return [f"{run_dir(c, m, l)}/{filename}" for c, m, l in runs(cases, kinds)]
 
 
+#: case keys that say which runs a case has, not how one run goes: left out of a job's params
+#: so that adding a spacing or a member does not rerun the runs that exist
+_NOT_A_RUN_KEY = ("spacings_mm", "realizations", "member_spacings_mm")
+
+
 def case_of(wildcards):
-    return ALL_CASES[wildcards.case]
+    spec = ALL_CASES[wildcards.case]
+    return {key: value for key, value in spec.items() if key not in _NOT_A_RUN_KEY}
 
 
 def finest(case):
