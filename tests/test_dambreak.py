@@ -6,6 +6,16 @@ the experiment's front lags while the column is released and by floor friction, 
 Oka (1996) and later MPS/VOF results run ahead by about 0.2-0.4 in Z at T = 2-3.  We measured
 0.30 at l0 = 4 mm and 0.23 at 8 mm; a frozen front (Z = 1) or a front twice as fast gives an RMS
 above 1, so the test separates right from wrong.
+
+Realizations (issue 17, requirement 5): every assertion was re-run on the exact lattice with 1
+and 2 numba threads and with the start displaced by 1e-6 l0 (``fluid.perturbation=1e-6``,
+``fluid.seed`` 11, 12, 13).  Measured over these five: front RMS 0.2295-0.2308 (bound 0.45);
+largest front position 0.5861-0.5865 m (0.584 +- 0.02); P1 exactly zero before 0.15 s in all;
+total energy at most 1.00017 times the initial (bound 1.02).  These are the front before the
+first impact and are not chaotic.  The P1 maximum is the first-impact peak of one realization
+and is chaotic: 12166, 12166, 6209, 12374 and 8951 Pa, a factor two between realizations, so it
+is held only to a bound six times below the smallest (1000 Pa: the surge arrived and loads the
+wall), not to a value.
 """
 
 import numpy as np
