@@ -19,6 +19,13 @@ from solver.analysis import statistics
 CHANGES = {
     "sway period +3 %": ["motion.period=1.339"],
     "probe 5 mm higher": ["probes.P1_left.y=0.055"],
+    # +5 % (0.063 m) is the same 6 particle rows at l0 = 10 mm: the lattice cannot represent
+    # it, so the smallest fill change the run resolves, one row more, stands in for it
+    "fill depth +1 particle row (+17 %)": ["fluid.blocks=[{x0: 0.0, y0: 0.0, x1: 0.6, y1: 0.07}]"],
+}
+
+#: changes the statistics do not resolve (measured, docs/statistics.md): the check passes them
+NOT_RESOLVED = {
     "fill depth +5 %": ["fluid.blocks=[{x0: 0.0, y0: 0.0, x1: 0.6, y1: 0.063}]"],
     "gravity +3 %": ["gravity=10.1043"],
 }

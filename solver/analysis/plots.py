@@ -425,7 +425,11 @@ def convergence_figure(ensemble: pd.DataFrame, stem) -> None:
         (case, statistic)
         for case in cases
         for statistic in CONVERGENCE_PANELS
-        if ((ensemble["case"] == case) & (ensemble["statistic"] == statistic)).any()
+        if np.isfinite(
+            ensemble.loc[
+                (ensemble["case"] == case) & (ensemble["statistic"] == statistic), "median"
+            ].to_numpy(float)
+        ).any()
     ]
     ncols = 3
     nrows = max(1, int(math.ceil(len(panels) / ncols)))
@@ -444,7 +448,7 @@ def convergence_figure(ensemble: pd.DataFrame, stem) -> None:
                 yerr=np.where(np.isfinite(spread), spread, 0.0),
                 fmt="o-",
                 color=METHOD_COLOUR[method],
-                label=f"{METHOD_LABEL[method]} ({int(group['members'].max())} members)",
+                label=f"{METHOD_LABEL[method]} (members: {int(group['members'].max())})",
                 ms=3,
                 capsize=2,
             )

@@ -485,7 +485,7 @@ def convergence_table(ensemble: pd.DataFrame) -> pd.DataFrame:
             verdict = f"order {result['order']:.2g}"
         else:
             verdict = "no order"
-        if resolved is None:
+        if int(group["completed"].max()) < 2:
             verdict += " (1 member)"
         rows.append(
             {

@@ -65,8 +65,8 @@ variants:
   default:
     description: >-
       The laptop study (under 30 minutes on 2 cores): three spacings per case, sloshing for
-      12 forcing periods (a 3-period ramp + 9 analysed) at 12, 10 and 8 mm with two ensemble
-      members at 12 and 10 mm (5, 2.5 and 1.25 mm are in `full`).
+      12 forcing periods (a 3-period ramp + 9 analysed) at 12, 10 and 8 mm with a second
+      ensemble member at 12 mm (5, 2.5 and 1.25 mm are in `full`).
     methods: [original, subflow]
     threads: 1
     cases:
@@ -81,10 +81,10 @@ variants:
          end: 1.0, output_interval: 0.01}
       sloshing_T1.3:
         {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [12, 10, 8],
-         periods: 12, output_interval: 0.002, realizations: 2, member_spacings_mm: [12, 10]}
+         periods: 12, output_interval: 0.002, realizations: 2, member_spacings_mm: [12]}
       sloshing_T1.7:
         {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [12, 10, 8],
-         periods: 12, output_interval: 0.002, realizations: 2, member_spacings_mm: [12, 10]}
+         periods: 12, output_interval: 0.002, realizations: 2, member_spacings_mm: [12]}
     stability:
       courant:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [10], end: 0.6,
