@@ -11,6 +11,7 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 
@@ -209,3 +210,35 @@ def test_run_overrides_periods_resonance_and_snapshots():
     scene = study.build_scene(quick, "subflow", 10)
     assert scene["method"] == "subflow"
     assert scene["time"]["end"] == pytest.approx(quick["periods"] * 1.3)
+
+
+def _ensemble(medians, spreads, completed):
+    """An ensemble table (statistics.ensemble_table columns) of one statistic at 14, 12, 10 mm."""
+    return pd.DataFrame(
+        {
+            "case": "sloshing_T1.3",
+            "method": "original",
+            "l0_mm": [14.0, 12.0, 10.0],
+            "statistic": "impulse_median",
+            "members": completed,
+            "completed": completed,
+            "median": medians,
+            "spread": spreads,
+        }
+    )
+
+
+def test_convergence_verdict_uses_the_spread_where_only_one_spacing_has_an_ensemble():
+    # f = 1 + h^2 / 100 at h = 14, 12, 10 mm: differences 0.52 and 0.44, Richardson order 2
+    h = np.array([14.0, 12.0, 10.0])
+    medians = 1.0 + h**2 / 100.0
+    # an ensemble at 14 mm only, spread 0.1: 2 sqrt(2) 0.1 = 0.28 < 0.44, resolved
+    row = study.convergence_table(_ensemble(medians, [0.1, np.nan, np.nan], [2, 1, 1])).iloc[0]
+    assert row["order"] == pytest.approx(2.0, rel=1e-6)
+    assert row["verdict"] == "order 2 (spread from 1 of 3 spacings)"
+    # spread 0.2 at 14 mm: 0.57 > 0.44, the change is within the scatter at the other spacings
+    row = study.convergence_table(_ensemble(medians, [0.2, np.nan, np.nan], [2, 1, 1])).iloc[0]
+    assert row["verdict"] == "within ensemble spread (spread from 1 of 3 spacings)"
+    # no ensemble anywhere: the order, marked as such
+    row = study.convergence_table(_ensemble(medians, [np.nan] * 3, [1, 1, 1])).iloc[0]
+    assert row["verdict"] == "order 2 (1 member)"

@@ -507,7 +507,8 @@ def build_sections(
         " generalised Richardson extrapolation of the three finest spacings. 'verdict': 'order"
         " p' when the spacings differ by more than twice their combined ensemble spread, "
         "'within ensemble spread' when the change with the spacing is not resolved, "
-        "'(1 member)' where the case has no ensemble to tell."
+        "'(1 member)' where the case has no ensemble to tell, '(spread from k of n spacings)' "
+        "where only some spacings have an ensemble (the others take its largest spread)."
     )
     conv.tables.append(("Observed order", tables["convergence"]))
     if "convergence" in figures:

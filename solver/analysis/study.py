@@ -447,11 +447,17 @@ NOT_CONVERGED = ("_p10", "_p90", "periods_analysed")
 
 
 def _resolved(values: np.ndarray, spreads: np.ndarray) -> bool | None:
-    """Whether successive spacings differ by more than twice their combined ensemble spread
-    (None when a spread is unknown: a single member)."""
-    if values.size < 2 or not np.all(np.isfinite(spreads)):
+    """Whether successive spacings differ by more than twice their combined ensemble spread.
+
+    A spacing without an ensemble (a single member, spread NaN) takes the largest spread known
+    at the other spacings of the statistic: the realization scatter of neighbouring spacings is
+    alike, and leaving it out would call any change resolved.  None when no spacing has one.
+    """
+    known = np.isfinite(spreads)
+    if values.size < 2 or not known.any():
         return None
-    combined = np.sqrt(spreads[1:] ** 2 + spreads[:-1] ** 2)
+    filled = np.where(known, spreads, spreads[known].max())
+    combined = np.sqrt(filled[1:] ** 2 + filled[:-1] ** 2)
     return bool(np.all(np.abs(np.diff(values)) > 2.0 * combined))
 
 
@@ -465,7 +471,8 @@ def convergence_table(ensemble: pd.DataFrame) -> pd.DataFrame:
     ``order p`` when an order was found and the spacings differ by more than twice their
     combined ensemble spread, ``within ensemble spread`` when they do not (the change with
     the spacing is not resolved by the ensemble), ``no order`` otherwise; ``(1 member)``
-    marks a statistic without an ensemble spread.
+    marks a statistic without an ensemble spread, ``(spread from k of n spacings)`` one whose
+    spread is known at some spacings only (:func:`_resolved`).
     """
     rows = []
     table = ensemble[~ensemble["statistic"].str.contains("|".join(NOT_CONVERGED))]
@@ -487,6 +494,9 @@ def convergence_table(ensemble: pd.DataFrame) -> pd.DataFrame:
             verdict = "no order"
         if int(group["completed"].max()) < 2:
             verdict += " (1 member)"
+        elif not np.all(np.isfinite(spreads[finite])):
+            ensembles = int(np.isfinite(spreads[finite]).sum())
+            verdict += f" (spread from {ensembles} of {int(finite.sum())} spacings)"
         rows.append(
             {
                 "case": case,
