@@ -4,7 +4,7 @@
 #
 # Budgets measured on the 2-core development machine (1 thread per job, `-j2`): docs/study.md.
 # The sloshing cases run 12 forcing periods (the scenes' 3-period ramp, then 9 analysed), not
-# the scenes' 18, and `default` stops at l0 = 8 mm, so that the study fits 30 minutes; `full`
+# the scenes' 18, and `default` stops at l0 = 10 mm, so that the study fits 30 minutes; `full`
 # runs the scenes' 18 periods at 5, 2.5 and 1.25 mm. `realizations: N` runs N ensemble members
 # per run (member 0 the exact lattice, member k a 1e-6 l0 start perturbation with seed k);
 # `member_spacings_mm` limits the members 1.. to some spacings. The statistical regression
@@ -65,41 +65,41 @@ variants:
   default:
     description: >-
       The laptop study (under 30 minutes on 2 cores): three spacings per case, sloshing for
-      12 forcing periods (a 3-period ramp + 9 analysed) at 12, 10 and 8 mm with a second
-      ensemble member at 12 mm (5, 2.5 and 1.25 mm are in `full`).
+      12 forcing periods (a 3-period ramp + 9 analysed) at 14, 12 and 10 mm with a second
+      ensemble member at 14 mm (5, 2.5 and 1.25 mm are in `full`).
     methods: [original, subflow]
     threads: 1
     cases:
       dambreak:
-        {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [8, 6, 4], end: 1.0,
+        {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [10, 7, 5], end: 1.0,
          output_interval: 0.001}
       dambreak_lobovsky:
-        {scene: dambreak_lobovsky, kind: lobovsky, probe: sensor1, spacings_mm: [20, 14, 10],
+        {scene: dambreak_lobovsky, kind: lobovsky, probe: sensor1, spacings_mm: [30, 20, 14],
          end: 1.5, output_interval: 0.002}
       hydrostatic:
-        {scene: hydrostatic, kind: hydrostatic, probe: d250, spacings_mm: [15, 10, 7.5],
+        {scene: hydrostatic, kind: hydrostatic, probe: d250, spacings_mm: [20, 15, 10],
          end: 1.0, output_interval: 0.01}
       sloshing_T1.3:
-        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [12, 10, 8],
-         periods: 12, output_interval: 0.002, realizations: 2, member_spacings_mm: [12]}
+        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [14, 12, 10],
+         periods: 12, output_interval: 0.002, realizations: 2, member_spacings_mm: [14]}
       sloshing_T1.7:
-        {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [12, 10, 8],
-         periods: 12, output_interval: 0.002, realizations: 2, member_spacings_mm: [12]}
+        {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [14, 12, 10],
+         periods: 12, output_interval: 0.002, realizations: 2, member_spacings_mm: [14]}
     stability:
       courant:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [10], end: 0.6,
          output_interval: 0.005, sweep: {key: time.cfl, values: [0.05, 0.1, 0.2, 0.4, 0.8]}}
       long_rest:
-        {scene: hydrostatic, kind: hydrostatic, probe: d250, spacings_mm: [20], end: 30.0,
+        {scene: hydrostatic, kind: hydrostatic, probe: d250, spacings_mm: [30], end: 30.0,
          output_interval: 0.05}
       double_amplitude:
-        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [10], periods: 6,
+        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [15], periods: 6,
          output_interval: 0.002, set: [motion.amplitude=0.12]}
       resonance:
-        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [10], periods: 6,
+        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [15], periods: 6,
          output_interval: 0.002, resonance: true}
       roof_slam:
-        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [15], periods: 6,
+        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [20], periods: 6,
          output_interval: 0.002, resonance: true,
          set: ["fluid.blocks=[{x0: 0.0, y0: 0.0, x1: 0.6, y1: 0.24}]"]}
     regression:
