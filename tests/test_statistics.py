@@ -90,12 +90,16 @@ def test_impact_statistics_of_a_known_impact():
     assert dry["value"].isna().all()
 
 
-def test_fingerprint_ignores_the_member_only():
+def test_fingerprint_ignores_the_member_and_what_is_recorded_only():
     scene = load_scene("sloshing_T1.3")
     member = load_scene("sloshing_T1.3", ["fluid.perturbation=1e-6", "fluid.seed=7"])
-    other = load_scene("sloshing_T1.3", ["gravity=10.1"])
-    assert statistics.scene_fingerprint(scene) == statistics.scene_fingerprint(member)
-    assert statistics.scene_fingerprint(scene) != statistics.scene_fingerprint(other)
+    recording = load_scene("sloshing_T1.3", ["snapshots=[]", "outputs.wall_forces=true"])
+    fingerprint = statistics.scene_fingerprint(scene)
+    assert fingerprint == statistics.scene_fingerprint(member)
+    assert fingerprint == statistics.scene_fingerprint(recording)
+    for change in ("gravity=10.1", "probes.P1_left.y=0.051", "time.output_interval=0.002"):
+        other = load_scene("sloshing_T1.3", [change])
+        assert fingerprint != statistics.scene_fingerprint(other), change
 
 
 def _members(values, statistic="primary_pressure_median", completed=None, fingerprint="abc"):

@@ -235,13 +235,21 @@ def impact_statistics(time: ArrayLike, pressure: ArrayLike) -> pd.DataFrame:
     )
 
 
+#: scene keys that choose what a run records, not the flow: left out of the fingerprint, so
+#: asking for snapshots or wall forces keeps a run in its ensemble and under its baseline
+RECORDING_KEYS = ("outputs", "snapshots")
+
+
 def scene_fingerprint(scene: dict[str, Any]) -> str:
     """12 hex digits identifying a scene up to its ensemble member (``fluid.perturbation``
-    and ``fluid.seed`` left out): runs with the same fingerprint are members of one
-    ensemble, and a baseline applies only to runs with its fingerprint."""
+    and ``fluid.seed`` left out) and up to what it records (:data:`RECORDING_KEYS`): runs with
+    the same fingerprint are members of one ensemble, and a baseline applies only to runs
+    with its fingerprint."""
     scene = json.loads(json.dumps(scene, sort_keys=True, default=str))
     scene.get("fluid", {}).pop("perturbation", None)
     scene.get("fluid", {}).pop("seed", None)
+    for key in RECORDING_KEYS:
+        scene.pop(key, None)
     text = json.dumps(scene, sort_keys=True, separators=(",", ":"))
     return hashlib.sha1(text.encode()).hexdigest()[:12]
 
