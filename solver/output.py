@@ -55,7 +55,21 @@ VARIABLES = {
     ),
     "steps": ("1", "time steps taken up to the sample"),
     "tank_displacement": ("m", "horizontal tank displacement x_tank(t)"),
+    "tank_acceleration": ("m s-2", "horizontal tank acceleration x_tank''(t)"),
+    "wall_force": (
+        "N m-1",
+        "horizontal force of the fluid on the end wall per unit breadth, along the wall's "
+        "outward normal (the method's wall pressure integrated over the wall)",
+    ),
+    "wall_force_mps": (
+        "N m-1",
+        "horizontal force of the fluid on the end wall per unit breadth from the MPS pressure",
+    ),
+    "fluid_momentum": ("kg s-1", "horizontal fluid momentum per unit breadth in the tank frame"),
 }
+
+#: the end walls of ``outputs.wall_forces``: name and which x of the tank (0 or its length)
+WALLS = ("left", "right")
 
 SNAPSHOT_VARIABLES = {
     "particle_x": ("m", "particle x position in the tank frame"),
@@ -101,6 +115,16 @@ class Recorder:
         self.pressure_mps = np.full((ns, npr), np.nan) if subflow else None
         self.water_level = np.full((ns, ng), np.nan)
         self.surge_front = np.full(ns, np.nan) if scene["outputs"]["surge_front"] else None
+        self.wall_x = (
+            np.array([0.0, scene["tank"]["length"]]) if scene["outputs"]["wall_forces"] else None
+        )
+        # per sample: row 0 the method's pressure, row 1 (sub-flow) the MPS pressure; columns
+        # the force on each wall, then the fluid momentum
+        self.forces = (
+            np.full((2 if subflow else 1, ns, len(WALLS) + 1), np.nan)
+            if self.wall_x is not None
+            else None
+        )
         self.diagnostics = {
             name: np.full(ns, np.nan)
             for name in (
@@ -137,6 +161,10 @@ class Recorder:
         self.pressure[k] = values[0]
         if self.pressure_mps is not None:
             self.pressure_mps[k] = values[1]
+
+    def record_forces(self, k, values):
+        """Wall forces and momentum of sample ``k``: ``values[row] = (F_left, F_right, P_x)``."""
+        self.forces[:, k] = values
 
     def record_diagnostics(self, k, **values):
         for name, value in values.items():
@@ -202,6 +230,14 @@ class Recorder:
             data["surge_front"] = ("time", self.surge_front[:k])
         if self.motion is not None and self.motion.kind != "none":
             data["tank_displacement"] = ("time", self.motion.displacement(time))
+            data["tank_acceleration"] = ("time", self.motion.acceleration(time))
+        if self.forces is not None:
+            coords["wall"] = ("wall", np.array(WALLS, dtype=object), {"long_name": "end wall"})
+            coords["wall_x"] = ("wall", self.wall_x, {"units": "m", "long_name": "wall x position"})
+            data["wall_force"] = (("time", "wall"), self.forces[0, :k, : len(WALLS)])
+            if self.forces.shape[0] > 1:
+                data["wall_force_mps"] = (("time", "wall"), self.forces[1, :k, : len(WALLS)])
+            data["fluid_momentum"] = ("time", self.forces[0, :k, len(WALLS)])
         for name, values in self.diagnostics.items():
             data[name] = ("time", values[:k])
         if len(self.snapshot_times):

@@ -37,6 +37,55 @@ def probe_pressure(position, kind, pressure, probe_x, probe_y, radius, out):
 
 
 @numba.njit(cache=True)
+def wall_forces(position, kind, pressure, wall_x, height, spacing, radius, out):
+    """Horizontal force of the fluid on each end wall per unit breadth (N/m).
+
+    ``F_w = sum_k p_w(y_k) spacing`` over the points ``y_k = (k + 1/2) spacing`` of the wall
+    surface ``x = wall_x[w]`` from the floor to ``height``: the midpoint rule of the integral of
+    the wall pressure, with ``p_w(y_k)`` the estimator of :func:`probe_pressure` (the weight
+    ``(1 - r / R)^2`` over the fluid and wall particles within ``R = radius``), so a force is
+    the sum of the probes a user would place along the wall.  One pass over the particles:
+    each particle near a wall adds to the points within R of it.  The force acts along the
+    outward normal of each wall (-x on the wall at x = 0, +x on the other).
+    """
+    n = int(np.ceil(height / spacing - 1e-9))
+    num = np.zeros((wall_x.shape[0], n))
+    den = np.zeros((wall_x.shape[0], n))
+    for i in range(position.shape[0]):
+        if kind[i] == DUMMY:
+            continue
+        y = position[i, 1]
+        k0 = max(0, int(np.floor((y - radius) / spacing - 0.5)))
+        k1 = min(n - 1, int(np.ceil((y + radius) / spacing - 0.5)))
+        for w in range(wall_x.shape[0]):
+            dx = position[i, 0] - wall_x[w]
+            if abs(dx) >= radius:
+                continue
+            for k in range(k0, k1 + 1):
+                r = np.hypot(dx, y - (k + 0.5) * spacing)
+                if r < radius:
+                    weight = (1.0 - r / radius) ** 2
+                    num[w, k] += weight * pressure[i]
+                    den[w, k] += weight
+    for w in range(wall_x.shape[0]):
+        force = 0.0
+        for k in range(n):
+            if den[w, k] > 0.0:
+                force += num[w, k] / den[w, k] * spacing
+        out[w] = force
+
+
+@numba.njit(cache=True)
+def fluid_momentum(velocity, kind, mass):
+    """Horizontal momentum of the fluid per unit breadth in the tank frame (kg/s)."""
+    total = 0.0
+    for i in range(velocity.shape[0]):
+        if kind[i] == FLUID:
+            total += mass * velocity[i, 0]
+    return total
+
+
+@numba.njit(cache=True)
 def _connected_extent(values, start_limit, gap):
     """Sorted scan: the largest value reachable from the first one with steps of at most ``gap``.
 

@@ -251,7 +251,16 @@ SCENE_SCHEMA: dict[str, Any] = _object(
         },
         "outputs": _object(
             "Optional outputs.",
-            {"surge_front": _boolean("Record the surge-front position.", False)},
+            {
+                "surge_front": _boolean("Record the surge-front position.", False),
+                "wall_forces": _boolean(
+                    "Record the horizontal force of the fluid on the two end walls (the "
+                    "method's wall pressure integrated over each wall, per unit breadth), the "
+                    "fluid's momentum and, for a moving tank, its acceleration: the wall "
+                    "force balance of solver.analysis.forces.",
+                    False,
+                ),
+            },
             default={},
         ),
         "motion": _motion_schema(),

@@ -461,6 +461,28 @@ class Simulation:
                 row,
             )
 
+    def force_values(self, out):
+        """Wall forces and fluid momentum from the current state (``outputs.wall_forces``).
+
+        ``out[row] = (F_left, F_right, P_x)`` with row 0 the method's pressure and, for the
+        sub-flow method, row 1 the MPS pressure (probes.wall_forces, probes.fluid_momentum).
+        """
+        fields = [self.pressure_ale, self.pressure] if self.subflow else [self.pressure]
+        walls = len(output.WALLS)
+        momentum = probes.fluid_momentum(self.velocity, self.kind, self.mass)
+        for row, field in zip(out, fields, strict=True):
+            probes.wall_forces(
+                self.position,
+                self.kind,
+                field,
+                self.force_wall_x,
+                self.scene["tank"]["height"],
+                self.l0,
+                self.scene["diagnostics"]["probe_radius"] * self.l0,
+                row[:walls],
+            )
+            row[walls] = momentum
+
     def measure(self, recorder, k, dt, iterations):
         """Gauges and diagnostics of output sample ``k`` from the current state."""
         sc = self.scene
@@ -555,6 +577,12 @@ class Simulation:
         loop.current = np.zeros_like(loop.previous)
         self.probe_values(loop.previous)
         recorder.record_probes(0, loop.previous)
+        if recorder.forces is not None:
+            self.force_wall_x = recorder.wall_x
+            loop.forces_previous = np.zeros(recorder.forces[:, 0].shape)
+            loop.forces_current = np.zeros_like(loop.forces_previous)
+            self.force_values(loop.forces_previous)
+            recorder.record_forces(0, loop.forces_previous)
         self.measure(recorder, 0, dt, 0)
         eps = 1e-9 * sc["time"]["output_interval"]
         times = recorder.snapshot_times
@@ -642,6 +670,9 @@ class Simulation:
             t0 = wallclock.perf_counter()
             previous, current = loop.previous, loop.current
             self.probe_values(current)
+            forces = recorder.forces is not None
+            if forces:
+                self.force_values(loop.forces_current)
             # averages since the previous sample; several samples may fall in one step when the
             # output interval is shorter than dt: they share them
             mean_iterations = loop.iterations_since / loop.steps_since
@@ -651,6 +682,12 @@ class Simulation:
                 k = loop.next_sample
                 weight = (k * interval - t_previous) / dt
                 recorder.record_probes(k, previous + weight * (current - previous))
+                if forces:
+                    recorder.record_forces(
+                        k,
+                        loop.forces_previous
+                        + weight * (loop.forces_current - loop.forces_previous),
+                    )
                 self.measure(recorder, k, dt, mean_iterations)
                 if self.subflow:
                     recorder.record_diagnostics(
@@ -678,6 +715,11 @@ class Simulation:
                 self.snapshot(recorder, loop.next_snapshot, t)
                 loop.next_snapshot += 1
             loop.previous, loop.current = current, previous
+            if forces:
+                loop.forces_previous, loop.forces_current = (
+                    loop.forces_current,
+                    loop.forces_previous,
+                )
             now = wallclock.perf_counter()
             timers["output"] += now - t0
             if progress is not None and now - last_report > 1.0:

@@ -29,3 +29,5 @@ gauges:
   right_wall: {x: 0.6}
 # one period after the ramp (periods 3 to 4), 8 phases
 snapshots: [2.4, 2.5, 2.6, 2.7, 2.8, 2.9, 3.0, 3.1]
+# the end-wall forces and the fluid momentum: the wall force balance (solver/analysis/forces.py)
+outputs: {wall_forces: true}

@@ -29,3 +29,5 @@ gauges:
   right_wall: {x: 0.6}
 # one period after the ramp (periods 3 to 4), 8 phases
 snapshots: [3.9, 4.0625, 4.225, 4.3875, 4.55, 4.7125, 4.875, 5.0375]
+# the end-wall forces and the fluid momentum: the wall force balance (solver/analysis/forces.py)
+outputs: {wall_forces: true}

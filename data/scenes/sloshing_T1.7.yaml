@@ -29,3 +29,5 @@ gauges:
   right_wall: {x: 0.6}
 # one period after the ramp (periods 3 to 4), 8 phases
 snapshots: [5.1, 5.3125, 5.525, 5.7375, 5.95, 6.1625, 6.375, 6.5875]
+# the end-wall forces and the fluid momentum: the wall force balance (solver/analysis/forces.py)
+outputs: {wall_forces: true}

@@ -495,6 +495,21 @@ def build_sections(
         slosh.tables.append(
             ("Period statistics: ensemble median [p10, p90], spread, members", period_stats)
         )
+    balance_cols = [c for c in impact_cols if c.startswith("metric.force_balance")]
+    slosh_runs = runs[(runs["kind"] == "sloshing") & runs["case"].isin(cases)]
+    if balance_cols and len(slosh_runs):
+        slosh.paragraphs.append(
+            "Wall force balance (solver.analysis.forces): over the analysed periods, in 5 ms "
+            "windows, the net force of the fluid on the two end walls (each method's wall "
+            "pressure integrated over the wall) against the fluid's momentum rate in the tank "
+            "frame, dP/dt + M a_tank. force_balance_error is the RMS difference over the RMS "
+            "momentum rate, for the method's pressure and (_mps) the MPS pressure of a sub-flow "
+            "run: what part of the wall load the particle motion does not account for."
+        )
+        keep = ["case", "method", "l0_mm", "status"] + [
+            c for c in balance_cols if slosh_runs[c].notna().any()
+        ]
+        slosh.tables.append(("Wall force balance (member 0)", slosh_runs[keep]))
     peaks = tables["peaks"]
     if len(peaks):
         slosh.tables.append(("Peaks per period (all sloshing runs and members)", peaks))

@@ -33,8 +33,8 @@ import numpy as np
 import pandas as pd
 from scipy import optimize
 
+from solver.analysis import forces, reference, statistics, theory
 from solver.analysis import peaks as peak_analysis
-from solver.analysis import reference, statistics, theory
 
 #: columns of the per-run summary table (one row per run)
 RUN_COLUMNS = [
@@ -275,6 +275,20 @@ def _sloshing(ds, scene, probe: str) -> dict[str, float]:
         out["pressure_noise"] = peak_analysis.pressure_noise(t, p, t0=t0, t1=t1)
     except ValueError:
         pass
+    out.update(_force_balance(ds, t0, t1))
+    return out
+
+
+def _force_balance(ds, t0: float, t1: float) -> dict[str, float]:
+    """The wall force balance over the analysed periods (solver.analysis.forces), for runs
+    with ``outputs.wall_forces``: ``force_balance_error`` the RMS error of the 5 ms windows
+    over the RMS momentum rate, for the method's pressure and (``_mps``, sub-flow runs) the
+    MPS pressure."""
+    out = {}
+    for variable, suffix in (("wall_force", ""), ("wall_force_mps", "_mps")):
+        if variable in ds:
+            table = forces.force_balance(ds, variable, start=t0, end=t1)
+            out[f"force_balance_error{suffix}"] = forces.balance_summary(table)["relative_error"]
     return out
 
 
