@@ -461,8 +461,9 @@ class Simulation:
                 row,
             )
 
-    def force_values(self, out):
-        """Wall forces and fluid momentum from the current state (``outputs.wall_forces``).
+    def force_values(self, wall_x, out):
+        """Wall forces on the walls at ``wall_x`` and the fluid momentum from the current state
+        (``outputs.wall_forces``).
 
         ``out[row] = (F_left, F_right, P_x)`` with row 0 the method's pressure and, for the
         sub-flow method, row 1 the MPS pressure (probes.wall_forces, probes.fluid_momentum).
@@ -475,7 +476,7 @@ class Simulation:
                 self.position,
                 self.kind,
                 field,
-                self.force_wall_x,
+                wall_x,
                 self.scene["tank"]["height"],
                 self.l0,
                 self.scene["diagnostics"]["probe_radius"] * self.l0,
@@ -578,10 +579,9 @@ class Simulation:
         self.probe_values(loop.previous)
         recorder.record_probes(0, loop.previous)
         if recorder.forces is not None:
-            self.force_wall_x = recorder.wall_x
             loop.forces_previous = np.zeros(recorder.forces[:, 0].shape)
             loop.forces_current = np.zeros_like(loop.forces_previous)
-            self.force_values(loop.forces_previous)
+            self.force_values(recorder.wall_x, loop.forces_previous)
             recorder.record_forces(0, loop.forces_previous)
         self.measure(recorder, 0, dt, 0)
         eps = 1e-9 * sc["time"]["output_interval"]
@@ -672,7 +672,7 @@ class Simulation:
             self.probe_values(current)
             forces = recorder.forces is not None
             if forces:
-                self.force_values(loop.forces_current)
+                self.force_values(recorder.wall_x, loop.forces_current)
             # averages since the previous sample; several samples may fall in one step when the
             # output interval is shorter than dt: they share them
             mean_iterations = loop.iterations_since / loop.steps_since
