@@ -242,3 +242,19 @@ def test_convergence_verdict_uses_the_spread_where_only_one_spacing_has_an_ensem
     # no ensemble anywhere: the order, marked as such
     row = study.convergence_table(_ensemble(medians, [np.nan] * 3, [1, 1, 1])).iloc[0]
     assert row["verdict"] == "order 2 (1 member)"
+
+
+def test_measured_case_must_be_a_case_and_fig6_draws_it(tmp_path):
+    config = yaml.safe_load((ROOT / "workflow" / "config" / "config.yaml").read_text())
+    config["variants"]["quick"]["measured_case"] = "no_such_case"
+    path = tmp_path / "config.yaml"
+    path.write_text(yaml.safe_dump(config))
+    result = snakemake("-n", "--configfile", str(path), "--config", "study=quick")
+    text = result.stdout + result.stderr
+    assert result.returncode != 0
+    assert "variants.quick.measured_case='no_such_case' is not a case" in text, text
+    # the quick study's Fig. 6 reads the 18-period runs of its measured case
+    result = snakemake("-n", "-F", "fig6_sloshing_T13", "--config", "study=quick")
+    text = result.stdout + result.stderr
+    assert result.returncode == 0, text
+    assert "results/sloshing_T1.3_measured/subflow/l0_15/run.nc" in text, text

@@ -46,6 +46,11 @@ def validate_study_config(config, schema=SCHEMA):
                     f"config error: variants.{name}.cases.{case}.member_spacings_mm has "
                     f"{sorted(extra)}, not in its spacings_mm {spec['spacings_mm']}"
                 )
+        if variant["measured_case"] not in cases:
+            raise StudyConfigError(
+                f"config error: variants.{name}.measured_case={variant['measured_case']!r} is "
+                f"not a case of variants.{name}.cases ({', '.join(sorted(cases))})"
+            )
         for case, l0 in variant["regression"]["cases"].items():
             if case not in cases:
                 raise StudyConfigError(

@@ -5,9 +5,10 @@ Format (see ``data/experiments/README.md``): one CSV per series with columns
 YAML file with the same stem holding the metadata keys ``source``, ``sensor``, ``case``,
 ``period_s``, ``phase_averaged``, ``alignment`` and ``units`` (``"Pa"``).
 
-The measured Hu-Kashiwagi-Kishev (2004) series are not in the project yet, so
-:func:`find_measured_series` currently returns ``None`` for every case. Measured data must never
-be fabricated or digitised approximately without a cited source.
+The project holds the measured P1 pressure of the Hu-Kashiwagi-Kishev (2004) experiment at
+T = 1.3 s (phase-folded); none exists for T = 1.7 s, where :func:`find_measured_series` returns
+``None``. Measured data must never be fabricated or digitised approximately without a cited
+source.
 """
 
 from __future__ import annotations
@@ -124,8 +125,8 @@ def find_measured_series(
 
     ``root`` defaults to ``data/experiments/``. Every ``*.yaml`` with a same-stem ``.csv``
     below ``root`` is examined; the one whose metadata ``case`` and ``sensor`` match is loaded
-    with :func:`load_measured_series`. Returns ``None`` when there is none (the current
-    situation for the Hu-Kashiwagi-Kishev experiment); ValueError if several match.
+    with :func:`load_measured_series`. Returns ``None`` when there is none (T = 1.7 s);
+    ValueError if several match.
     """
     root = EXPERIMENTS_DIR if root is None else Path(root)
     if not root.is_dir():

@@ -307,6 +307,63 @@ def ensemble_view(ensemble: pd.DataFrame, cases: list[str], statistics: tuple) -
     )
 
 
+#: which pressure a score is of: (method, statistic suffix after the wall) -> label
+_SCORED_PRESSURE = {
+    ("original", ""): "MPS (original run)",
+    ("subflow", ""): "P_ALE (present)",
+    ("subflow", "_mps"): "MPS pressure of the present run",
+}
+
+
+def measured_score_view(ensemble: pd.DataFrame) -> pd.DataFrame:
+    """The scores against the measured trace (``measured_impulse_error<wall><_mps>`` and
+    ``measured_rms_pressure...`` of :func:`study.measured_scores`) as one row per case,
+    spacing, pressure and wall: the ensemble medians (and the spread with members > 1)."""
+    sub = ensemble[ensemble["statistic"].astype(str).str.startswith("measured_")]
+    rows = {}
+    for r in sub.itertuples():
+        name = r.statistic.removeprefix("measured_")
+        quantity = "impulse" if name.startswith("impulse_error") else "rms"
+        suffix = name.removeprefix("impulse_error").removeprefix("rms_pressure")
+        mps = "_mps" if suffix.endswith("_mps") else ""
+        wall = suffix.removesuffix("_mps").lstrip("_")
+        label = _SCORED_PRESSURE.get((r.method, mps), f"{r.method}{mps}")
+        key = (r.case, float(r.l0_mm), label, wall or "P1")
+        row = rows.setdefault(key, {"members": int(r.completed)})
+        if quantity == "impulse":
+            row["impulse_error"] = f"{r.median:+.1%}"
+        else:
+            row["rms_pa"] = f"{r.median:.0f}"
+        if r.completed > 1 and np.isfinite(r.spread):
+            unit = f"{r.spread:.1%}" if quantity == "impulse" else f"{r.spread:.0f} Pa"
+            row[f"{quantity}_spread"] = unit
+    return pd.DataFrame(
+        [
+            {"case": c, "l0_mm": h, "pressure": p, "wall": w, **v}
+            for (c, h, p, w), v in sorted(rows.items())
+        ]
+    )
+
+
+def published_scores() -> pd.DataFrame:
+    """Other solvers' scores on the measured T = 1.3 s trace with the same procedure
+    (data/experiments/hu_kashiwagi_kishev_2004/published_scores.csv, with their status: a
+    claim or scored on the trace)."""
+    from solver.analysis.experiments import EXPERIMENTS_DIR
+
+    path = EXPERIMENTS_DIR / "hu_kashiwagi_kishev_2004" / "published_scores.csv"
+    table = pd.read_csv(path)
+    table["impulse_error"] = table["impulse_error"].map(lambda v: f"{v:+.1%}")
+    return table.drop(columns="source")
+
+
+def _scene_name(spec: dict) -> str:
+    """The name of a case's scene (the measured series are filed by it)."""
+    from solver.scene import load_scene
+
+    return load_scene(spec["scene"])["name"]
+
+
 def _scene_periods(spec: dict) -> tuple[float, float] | None:
     """(forcing periods of the scene file, ramp periods of the case) of a sloshing case."""
     from solver.scene import load_scene
@@ -342,14 +399,16 @@ def build_sections(
         f"({variant['threads']} numba thread(s) each)."
     )
     sloshing = [name for name, spec in cases.items() if spec["kind"] == "sloshing"]
-    absent = [name for name in sloshing if find_measured_series(name, "P1") is None]
+    absent = [
+        name for name in sloshing if find_measured_series(_scene_name(cases[name]), "P1") is None
+    ]
     if absent:
         summary.paragraphs.append(
-            "MISSING: no measured experimental series is available. data/experiments/ holds no "
-            "measured P1 pressure series of the Hu-Kashiwagi-Kishev (2004) experiment for "
-            f"{', '.join(absent)}, so Fig. 6 and 7 show the simulations only and no sloshing "
-            "error against measurement is computed; the sloshing convergence uses Richardson "
-            "extrapolation or the finest run as its reference instead."
+            "MISSING: no measured experimental series exists for "
+            f"{', '.join(absent)}: data/experiments/ holds the Hu-Kashiwagi-Kishev (2004) P1 "
+            "pressure at T = 1.3 s only, so Fig. 7 shows the simulations only and no error "
+            "against measurement is computed there; the sloshing convergence uses Richardson "
+            "extrapolation or the finest run as its reference."
         )
     for name in sloshing:
         spec = cases[name]
@@ -461,17 +520,37 @@ def build_sections(
         ),
         (
             "fig6_sloshing_T1.3_pressure",
-            "Fig. 6 style: P1 pressure at T = 1.3 s, original vs "
-            "present, finest spacing (no measured series available to overlay).",
+            "Fig. 6 style: P1 at T = 1.3 s on both end walls against the measured trace "
+            f"(case {variant.get('measured_case', 'sloshing_T1.3')}, finest spacing, member "
+            "0): the phase average over periods 13-18, aligned and clipped as scored, and "
+            "periods 16-18.",
         ),
         (
             "fig7_sloshing_T1.7_pressure",
             "Fig. 7 style: P1 pressure at T = 1.7 s, original vs "
-            "present, finest spacing (no measured series available to overlay).",
+            "present, finest spacing (no measured series exists for T = 1.7 s).",
         ),
     ):
         if stem in figures:
             slosh.figures.append((figures[stem], caption))
+    scores = measured_score_view(ensemble)
+    if len(scores):
+        slosh.paragraphs.append(
+            "Against the measured trace (T = 1.3 s, Hu, Kashiwagi & Kishev 2004; a third "
+            "party's digitisation of the published figure, clipped at 2500 Pa, its phase origin"
+            " not stated), scored as the published scores below (solver.analysis.scoring): the "
+            "phase average over forcing periods 13-18 on 200 bins, both curves clipped at 2500 "
+            "Pa, the simulation aligned by the circular shift of largest cross-correlation; "
+            "impulse error = ratio of the period means - 1, RMS of the difference. Only runs "
+            "covering 18 periods are scored. Between impacts the trace reads 80-100 Pa (about "
+            "rho g x 10 mm, the water above P1 at rest); it is kept as measured. The MPS pressure "
+            "of a present-method run is that of the original run to the last bit (the sub-flow"
+            " moves no particle)."
+        )
+        slosh.tables.append(("Scores against the measured trace (ensemble medians)", scores))
+        slosh.tables.append(
+            ("Published scores on the same trace and procedure", published_scores())
+        )
     slosh.paragraphs.append(
         "Period statistics: per analysed period the primary and secondary peak of the 5 ms-"
         "smoothed pressure and the impulse; per run their medians over the periods (circular "

@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 from scipy import optimize
 
-from solver.analysis import forces, reference, statistics, theory
+from solver.analysis import experiments, forces, reference, scoring, statistics, theory
 from solver.analysis import peaks as peak_analysis
 
 #: columns of the per-run summary table (one row per run)
@@ -430,6 +430,22 @@ WORK_PRECISION_METRIC = {
 }
 
 
+#: the scores against the measured trace in the error-against-run-time diagram (a panel each):
+#: the method's own pressure at the left-wall P1 (P_ALE for the sub-flow method)
+MEASURED_WORK_PRECISION = (
+    (
+        "measured_impulse_error_left",
+        "vs measured: |impulse error|",
+        "|impulse error| at P1 left vs the measured trace, periods 13-18",
+    ),
+    (
+        "measured_rms_pressure_left",
+        "vs measured: RMS (Pa)",
+        "RMS (Pa) at P1 left vs the measured trace, periods 13-18",
+    ),
+)
+
+
 def runs_table(summaries: list[dict[str, Any]]) -> pd.DataFrame:
     """One flat row per run: :data:`RUN_COLUMNS`, cost, metrics and stability metrics."""
     rows = []
@@ -543,7 +559,9 @@ def work_precision_table(
     others ``|f - f_ref| / |f_ref|`` with f_ref the Richardson-extrapolated value when the
     statistic converges with an order (:func:`convergence_table`), else the finest spacing's
     median (whose own error is then 0 and is left out of the log plot). ``error_bar`` is the
-    ensemble spread in the same unit; ``error_definition`` says which reference.
+    ensemble spread in the same unit; ``error_definition`` says which reference. Runs scored
+    against the measured trace add a point per score of :data:`MEASURED_WORK_PRECISION`
+    (case ``<case> vs measured: ...``).
     """
     wall = pd.DataFrame(
         [(s["ensemble"], s["method"], float(s["l0_mm"]), s["job_wall_s"]) for s in summaries],
@@ -593,6 +611,27 @@ def work_precision_table(
                 "error_definition": definition,
             }
         )
+        for statistic, name, definition in MEASURED_WORK_PRECISION:
+            row = ensemble[
+                (ensemble["case"] == case)
+                & (ensemble["method"] == method)
+                & (ensemble["l0_mm"].astype(float) == l0_mm)
+                & (ensemble["statistic"] == statistic)
+            ]
+            if not len(row) or not np.isfinite(float(row["median"].iloc[0])):
+                continue
+            rows.append(
+                {
+                    "case": f"{case} {name}",
+                    "method": method,
+                    "l0_mm": l0_mm,
+                    "members": len(times),
+                    "wall_time_s": float(times["wall_time_s"].median()),
+                    "error": abs(float(row["median"].iloc[0])),
+                    "error_bar": float(row["spread"].iloc[0]),
+                    "error_definition": definition,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -651,10 +690,43 @@ def run_statistics(ds, case: dict[str, Any]) -> pd.DataFrame:
     (:func:`statistics.period_statistics`), first-impact statistics for ``dambreak`` and
     ``lobovsky`` (:func:`statistics.impact_statistics`), none for ``hydrostatic``."""
     if case["kind"] == "sloshing":
-        return statistics.period_statistics(period_table(ds, case["probe"]))
+        table = statistics.period_statistics(period_table(ds, case["probe"]))
+        return pd.concat([table, measured_scores(ds)], ignore_index=True)
     if case["kind"] in ("dambreak", "lobovsky"):
         return statistics.impact_statistics(*_probe_series(ds, case["probe"]))
     return pd.DataFrame(columns=statistics.RUN_STATISTIC_COLUMNS)
+
+
+def measured_scores(ds) -> pd.DataFrame:
+    """The scores of a sloshing run against the measured trace of its scene
+    (:func:`scoring.score_run`, issue 18) as run statistics: ``measured_impulse_error<s>``
+    (ratio of the period means over periods 13-18 minus 1) and ``measured_rms_pressure<s>``
+    (Pa), ``<s>`` the probe's side (``_left``, ``_right``) and ``_mps`` for the MPS pressure
+    of a sub-flow run. Empty when ``data/experiments/`` has no trace for the scene or the run
+    does not cover 18 forcing periods."""
+    measured = experiments.find_measured_series(_scene_of(ds)["name"], "P1")
+    if measured is None:
+        return pd.DataFrame(columns=statistics.RUN_STATISTIC_COLUMNS)
+    rows = []
+    for row in scoring.score_run(ds, measured):
+        what = f"at {row['probe']} ({row['variable']}) against the measured trace"
+        rows.append(
+            (
+                f"measured_impulse_error{row['suffix']}",
+                row["impulse_error"],
+                "1",
+                f"impulse per period over periods 13-18 {what}, ratio minus 1",
+            )
+        )
+        rows.append(
+            (
+                f"measured_rms_pressure{row['suffix']}",
+                row["rms_pa"],
+                "Pa",
+                f"RMS of the phase-averaged pressure over periods 13-18 {what}",
+            )
+        )
+    return pd.DataFrame(rows, columns=statistics.RUN_STATISTIC_COLUMNS)
 
 
 #: columns of :func:`phase_average_of_case`

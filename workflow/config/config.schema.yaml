@@ -40,6 +40,13 @@ $defs:
         description: >-
           Run `python -m solver bench --quick` and `bench --solvers` (results/bench/) and put
           their tables in the report's performance section.
+      measured_case:
+        type: string
+        default: sloshing_T1.3
+        description: >-
+          The case (a key of `cases`) whose finest runs the Fig. 6 comparison with the measured
+          trace draws; its runs cover 18 forcing periods so that they are scored over periods
+          13-18 (solver.analysis.scoring).
       cases:
         type: object
         minProperties: 1

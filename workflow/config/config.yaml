@@ -35,6 +35,10 @@ variants:
       sloshing_T1.7:
         {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [10], periods: 12,
          output_interval: 0.002}
+      sloshing_T1.3_measured:
+        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [15], periods: 18,
+         output_interval: 0.002}
+    measured_case: sloshing_T1.3_measured
     stability:
       courant:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [20], end: 0.3,
@@ -85,6 +89,12 @@ variants:
       sloshing_T1.7:
         {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [14, 12, 10],
          periods: 12, output_interval: 0.002, realizations: 2, member_spacings_mm: [14]}
+      # the comparison with the measured trace (Fig. 6): the scenes' 18 periods, scored over
+      # periods 13-18, at the finest spacing that fits the budget
+      sloshing_T1.3_measured:
+        {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [6], periods: 18,
+         output_interval: 0.002}
+    measured_case: sloshing_T1.3_measured
     stability:
       courant:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [10], end: 0.6,

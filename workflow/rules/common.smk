@@ -25,6 +25,8 @@ VARIANT = config["variants"][STUDY]
 METHODS = VARIANT["methods"]
 THREADS = VARIANT["threads"]
 CASES = VARIANT["cases"]
+#: the case the Fig. 6 comparison with the measured trace draws (18 forcing periods)
+MEASURED_CASE = VARIANT["measured_case"]
 
 
 def _expand_stability(tests):

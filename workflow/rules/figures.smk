@@ -56,18 +56,19 @@ rule fig5_snapshots:
 
 rule fig6_sloshing_T13:
     input:
-        runs=case_runs("sloshing_T1.3", "run.nc", finest("sloshing_T1.3"), members=True),
+        runs=case_runs(MEASURED_CASE, "run.nc", finest(MEASURED_CASE)),
     output:
         **figure_outputs("fig6_sloshing_T1.3_pressure", "../report/fig6.rst", "Sloshing"),
     params:
-        probe=CASES["sloshing_T1.3"]["probe"],
-        title="Sloshing T = 1.3 s: P1 pressure, original vs present (Fig. 6 style)",
-        window=None,
-        measured_case="sloshing_T1.3",
+        title=(
+            f"Sloshing T = 1.3 s: P1 against the measured trace, original vs present "
+            f"(Fig. 6 style; case {MEASURED_CASE})"
+        ),
+        measured_case=CASES[MEASURED_CASE]["scene"],
     log:
         "reports/logs/fig6_sloshing_T13.log",
     script:
-        "../scripts/pressure_history.py"
+        "../scripts/fig6_measured.py"
 
 
 rule fig7_sloshing_T17:

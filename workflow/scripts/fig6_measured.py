@@ -1,0 +1,11 @@
+"""Fig. 6 style: P1 of both methods against the measured trace, scored over periods 13-18."""
+
+from solver.analysis import plots
+
+sm = snakemake  # noqa: F821
+plots.fig6_measured(
+    sm.input.runs,
+    sm.output.png.removesuffix(".png"),
+    sm.params.title,
+    measured_case=sm.params.measured_case,
+)
