@@ -66,6 +66,10 @@ VARIABLES = {
         "horizontal force of the fluid on the end wall per unit breadth from the MPS pressure",
     ),
     "fluid_momentum": ("kg s-1", "horizontal fluid momentum per unit breadth in the tank frame"),
+    "subflow_momentum": (
+        "kg s-1",
+        "horizontal momentum of the sub-flow velocity u_ALE per unit breadth in the tank frame",
+    ),
 }
 
 #: the end walls of ``outputs.wall_forces``: name and which x of the tank (0 or its length)
@@ -237,7 +241,9 @@ class Recorder:
             data["wall_force"] = (("time", "wall"), self.forces[0, :k, : len(WALLS)])
             if self.forces.shape[0] > 1:
                 data["wall_force_mps"] = (("time", "wall"), self.forces[1, :k, : len(WALLS)])
-            data["fluid_momentum"] = ("time", self.forces[0, :k, len(WALLS)])
+            data["fluid_momentum"] = ("time", self.forces[-1, :k, len(WALLS)])
+            if self.forces.shape[0] > 1:
+                data["subflow_momentum"] = ("time", self.forces[0, :k, len(WALLS)])
         for name, values in self.diagnostics.items():
             data[name] = ("time", values[:k])
         if len(self.snapshot_times):

@@ -467,11 +467,14 @@ class Simulation:
 
         ``out[row] = (F_left, F_right, P_x)`` with row 0 the method's pressure and, for the
         sub-flow method, row 1 the MPS pressure (probes.wall_forces, probes.fluid_momentum).
+        ``P_x`` is the momentum of the velocity field that the row's pressure acts on: the
+        particles' for the MPS pressure, the sub-flow's (``u_ALE``) for P_ALE.
         """
         fields = [self.pressure_ale, self.pressure] if self.subflow else [self.pressure]
+        velocities = [self.velocity_ale, self.velocity] if self.subflow else [self.velocity]
         walls = len(output.WALLS)
-        momentum = probes.fluid_momentum(self.velocity, self.kind, self.mass)
-        for row, field in zip(out, fields, strict=True):
+        for row, field, velocity in zip(out, fields, velocities, strict=True):
+            momentum = probes.fluid_momentum(velocity, self.kind, self.mass)
             probes.wall_forces(
                 self.position,
                 self.kind,

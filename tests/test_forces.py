@@ -140,9 +140,14 @@ def test_accelerated_tank_wall_forces_are_hydrostatic_in_the_tilted_frame(accele
     """After the ramp the free surface tilts by a / g: depths h +- (L / 2) a / g at the walls,
     forces rho g h_w^2 / 2 (22.44 and 13.44 N/m), difference M a = rho L h a = 9.0 N/m.
 
-    Measured over t = 2-3.5 s (l0 = 10 mm, 6 particle rows): MPS pressure -1.7 % / -2.1 % at
-    the walls and -1.0 % on the difference (exact lattice), -0.0 % / -1.2 % and +1.7 % (seed 3);
-    P_ALE -0.4 % / +0.8 % and -2.0 %.
+    Tolerances from the spread over realizations (t = 2-3.5 s, l0 = 10 mm, 6 particle rows;
+    measured on 9 of them: the exact lattice on 1 and 2 threads and seeds 1-7 on 1 thread, an
+    AMD EPYC host): each wall force within -4.75 % .. +1.5 % of the tilted hydrostatics (MPS)
+    and -3.0 % .. +1.2 % (P_ALE); the difference -9.5 % .. +3.9 % (MPS, median -4.7 %) and
+    -5.6 % .. +0.6 % (P_ALE), the residual sloshing left by the ramp in a 1.5 s window.
+    (An earlier host gave -1.0 % and +1.7 % for the MPS difference, two realizations.)  The
+    bands below are about 1.3 times the largest of these; a wrong wall length, density or sign
+    is off by far more.
     """
     ds, a0 = accelerated_tank
     assert ds.attrs["status"] == "completed"
@@ -152,25 +157,47 @@ def test_accelerated_tank_wall_forces_are_hydrostatic_in_the_tilted_frame(accele
     late = ds.sel(time=slice(2.0, None))
     for name in ("wall_force", "wall_force_mps"):
         force = late[name].mean("time").to_numpy()
-        assert np.all(np.abs(force / exact - 1.0) < 0.04), (name, force, exact)
+        assert np.all(np.abs(force / exact - 1.0) < 0.06), (name, force, exact)
         net = force[0] - force[1]
-        assert abs(net / (RHO * length * depth * a0) - 1.0) < 0.04, (name, net)
+        assert abs(net / (RHO * length * depth * a0) - 1.0) < 0.12, (name, net)
 
 
 def test_accelerated_tank_momentum_balance(accelerated_tank):
     """The balance over 5 ms windows: its mean error is small (the load is right on average)
     while the window-to-window error is the pressure noise of each method.
 
-    Measured over the whole run, exact lattice: mean error -0.20 N/m (MPS) and -0.07 N/m
-    (P_ALE) against M a = 9 N/m; RMS error / RMS momentum rate 0.24 (MPS, 0.24 for seed 3) and
-    0.54 (P_ALE: the sub-flow pressure is not the pressure that moves the particles).
+    Measured over the whole run on the 9 realizations above: mean error / M a -7.2 % .. +0.9 %
+    (MPS, median -3.5 %: the fluid also feels the walls through the collision model and the
+    non-conservative pressure gradient of eq. (7), which the wall pressure does not carry) and
+    -2.8 % .. +0.1 % (P_ALE); RMS error / RMS momentum rate 0.21-0.26 (MPS) and 0.49-0.63
+    (P_ALE: the sub-flow pressure is not the pressure that moves the particles).
     """
     ds, a0 = accelerated_tank
     target = RHO * 0.3 * 0.06 * a0
     mps = forces.balance_summary(forces.force_balance(ds, "wall_force_mps"))
     ale = forces.balance_summary(forces.force_balance(ds, "wall_force"))
-    for summary in (mps, ale):
+    for summary, band in ((mps, 0.10), (ale, 0.04)):
         assert summary["windows"] == 700
-        assert abs(summary["mean_error"]) < 0.04 * target
+        assert abs(summary["mean_error"]) < band * target
     assert mps["relative_error"] < 0.35
     assert ale["relative_error"] < 0.8
+
+
+def test_p_ale_balances_the_momentum_of_its_own_velocity_field(accelerated_tank):
+    """``subflow_momentum`` is the momentum of u_ALE, the field P_ALE acts on. Against it the
+    balance of P_ALE closes about as well as the MPS pressure's against the particles (RMS
+    error / RMS rate 0.214 on the exact lattice and seed 1, 1 thread) and far better than
+    against the particles (0.49-0.63): the sub-flow is consistent with its pressure, and the
+    P_ALE error of the particle balance is the sub-flow's drift from the particle flow."""
+    ds, a0 = accelerated_tank
+    target = RHO * 0.3 * 0.06 * a0
+    own = forces.balance_summary(
+        forces.force_balance(ds, "wall_force", momentum="subflow_momentum")
+    )
+    particles = forces.balance_summary(forces.force_balance(ds, "wall_force"))
+    assert abs(own["mean_error"]) < 0.04 * target
+    assert own["relative_error"] < 0.3
+    assert own["relative_error"] < 0.6 * particles["relative_error"]
+    assert ds["subflow_momentum"].attrs["units"] == "kg s-1"
+    with pytest.raises(KeyError, match="subflow_momentum"):
+        forces.force_balance(_synthetic_run(), "wall_force", momentum="subflow_momentum")

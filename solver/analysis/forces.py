@@ -52,8 +52,13 @@ def force_balance(
     window: float = WINDOW,
     start: float = 0.0,
     end: float | None = None,
+    momentum: str = "fluid_momentum",
 ) -> pd.DataFrame:
     """Both sides of the momentum balance on consecutive windows of ``window`` seconds.
+
+    ``momentum``: ``fluid_momentum`` (the particles', default) or, for P_ALE in a sub-flow
+    run, ``subflow_momentum`` (that of u_ALE, the field P_ALE acts on: is the sub-flow
+    consistent with its own pressure?).
 
     ``pressure`` is ``wall_force`` (the method's pressure) or ``wall_force_mps`` (sub-flow runs:
     the MPS pressure of the same run).  Columns: ``t`` (window centre, s), ``net_force``
@@ -72,7 +77,9 @@ def force_balance(
     net = force.sel(wall="left").to_numpy().astype(float) - force.sel(
         wall="right"
     ).to_numpy().astype(float)
-    momentum = ds["fluid_momentum"].to_numpy().astype(float)
+    if momentum not in ds:
+        raise KeyError(f"{momentum} is not in the run (subflow_momentum: sub-flow runs only)")
+    momentum = ds[momentum].to_numpy().astype(float)
     mass = fluid_mass(ds)
     accel = (
         ds["tank_acceleration"].to_numpy().astype(float) if "tank_acceleration" in ds else 0.0 * t
@@ -112,10 +119,17 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for path in args.runs:
         ds = xr.open_dataset(path)
-        for pressure in ("wall_force", "wall_force_mps"):
-            if pressure in ds:
-                table = force_balance(ds, pressure, window=args.window, start=args.start)
-                rows.append({"run": path, "pressure": pressure, **balance_summary(table)})
+        pairs = [("wall_force", "fluid_momentum"), ("wall_force_mps", "fluid_momentum")]
+        pairs.append(("wall_force", "subflow_momentum"))
+        for pressure, momentum in pairs:
+            if pressure in ds and momentum in ds:
+                table = force_balance(
+                    ds, pressure, window=args.window, start=args.start, momentum=momentum
+                )
+                rows.append(
+                    {"run": path, "pressure": pressure, "momentum": momentum}
+                    | balance_summary(table)
+                )
     pd.set_option("display.width", 200)
     print(pd.DataFrame(rows).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     return 0
