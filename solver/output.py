@@ -6,6 +6,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+import numba
 import numpy as np
 import xarray as xr
 
@@ -193,6 +194,7 @@ class Recorder:
             "l0_units": "m",
             "scene_json": json.dumps(sc, sort_keys=True),
             "solver_version": f"{solver.__version__}+{git_revision()}",
+            "numba_threads": int(numba.get_num_threads()),
             "steps": int(steps),
             "wall_time_s": float(wall_time),
             "status": status,

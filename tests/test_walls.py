@@ -9,6 +9,7 @@
   it and goes on.
 """
 
+import numba
 import numpy as np
 import pytest
 
@@ -135,6 +136,8 @@ def test_left_tank_stop_ends_the_run_and_keeps_what_it_computed():
     assert ds.attrs["status"].startswith("unstable: a particle left the tank at t=")
     assert ds.attrs["left_tank"] == "stop"
     assert ds.time.size >= 1
+    # a run says how many threads it ran on (members on 1 and 2 threads are told apart)
+    assert ds.attrs["numba_threads"] == numba.get_num_threads()
 
 
 def test_left_tank_remove_counts_the_particle_and_goes_on():

@@ -34,6 +34,7 @@ def wall_record(ds: xr.Dataset) -> dict:
         "method": scene["method"],
         "l0_mm": round(l0 * 1e3, 3),
         "seed": scene["fluid"]["seed"] if scene["fluid"]["perturbation"] > 0 else -1,
+        "threads": int(ds.attrs.get("numba_threads", -1)),
         "status": ds.attrs["status"],
         "end_s": float(ds.time[-1]),
         "deepest_l0": float(ds.wall_penetration.max()) / l0
