@@ -59,19 +59,26 @@ def test_the_whole_procedure_on_a_time_series():
     time = np.arange(0.0, 18 * period + 1e-9, 5e-4)
     delayed = impact((time / period - 0.2) % 1.0)
     # periods 1-12 differ: they must not enter the score
-    pressure = np.where(time < 12 * period, 5000.0, delayed)
+    pressure = np.where(time < 11.9 * period, 5000.0, delayed)
     score = scoring.score_series(time, pressure, period, measured_phase, impact(measured_phase))
     assert score.shift_bins == 40
     bins = (np.arange(200) + 0.5) / 200
     trace = np.interp(bins, measured_phase, impact(measured_phase), period=1.0)
     np.testing.assert_allclose(score.measured, trace, rtol=1e-12)
-    # the simulated phase average is the curve itself to the 0.5 ms sampling
-    np.testing.assert_allclose(score.simulated, impact(bins), rtol=1e-3)
-    expected_error = impact(bins).mean() / trace.mean() - 1
+    # the simulated phase average: per bin the mean of the curve over the sample phases in it
+    # (13 samples of 0.5 ms per bin and period), computed here from the phases directly
+    # t in [12 T, 18 T): the sample at 18 T is not in it
+    scored = (time > 12 * period - 1e-6) & (time < 18 * period - 1e-6)
+    index = np.floor(np.mod(time[scored] / period, 1.0) * 200).astype(int)
+    raw = np.bincount(index, delayed[scored], 200) / np.bincount(index, minlength=200)
+    expected = np.roll(raw, -40)  # aligned: the 0.2-period delay is 40 bins
+    np.testing.assert_allclose(score.simulated, expected, rtol=1e-9)
+    np.testing.assert_allclose(expected, impact(bins), rtol=0.01)  # and close to the curve
+    expected_error = expected.mean() / trace.mean() - 1
     assert expected_error > 0.005  # the sparse trace misses part of the hump: a real test
-    assert score.impulse_error == pytest.approx(expected_error, abs=2e-4)
-    expected_rms = np.sqrt(np.mean((impact(bins) - trace) ** 2))
-    assert score.rms_pa == pytest.approx(expected_rms, rel=1e-2)
+    assert score.impulse_error == pytest.approx(expected_error, rel=1e-9)
+    expected_rms = np.sqrt(np.mean((expected - trace) ** 2))
+    assert score.rms_pa == pytest.approx(expected_rms, rel=1e-9)
 
 
 def test_a_short_record_cannot_be_scored():
@@ -176,3 +183,12 @@ def test_the_report_table_names_each_pressure_and_wall():
     assert table.loc[("MPS pressure of the present run", "right"), "impulse_error"] == "-10.0%"
     published = report.published_scores()
     assert {"CIP-CSL3 (Hu et al. 2004)", "OpenFOAM interFoam (VOF)"} <= set(published["solver"])
+
+
+def test_bin_means_need_a_sample_in_every_bin():
+    period = 1.3
+    time = np.arange(0.0, 18 * period + 1e-9, 0.01)  # 10 ms > T / 200 = 6.5 ms
+    with pytest.raises(ValueError, match="phase bins hold no sample"):
+        scoring.bin_average(time, np.ones_like(time), period)
+    phase, mean = scoring.bin_average(np.arange(0.0, 18 * period, 1e-3), np.ones(23400), period)
+    assert phase.size == 200 and np.all(mean == 1.0)

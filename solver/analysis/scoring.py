@@ -5,12 +5,18 @@ The procedure is the one the published scores on the Hu, Kashiwagi & Kishev (200
 them:
 
 1. phase-average the simulated pressure over forcing periods 13-18, ``t in [12 T, 18 T)``, on
-   200 phase bins ``phi_j = (j + 1/2) / 200`` (:func:`solver.analysis.peaks.phase_average`);
+   200 phase bins: bin j holds the samples whose phase ``(t / T) mod 1`` lies in
+   ``[j / 200, (j + 1) / 200)``, and its value is their mean (:func:`bin_average`);
 2. interpolate the measured trace onto the same bins, periodically;
 3. clip both at 2500 Pa (the chart the trace was digitised from is clipped there);
 4. align the simulation by the circular shift of whole bins that maximises the cross-correlation
    of the two curves with their means removed (the trace's phase origin is arbitrary);
 5. impulse error = mean(sim) / mean(measured) - 1 and RMS = sqrt(mean((sim - measured)^2)).
+
+Why bin means and not the series interpolated at the bin centres: a 200-bin phase average of a
+spiky pressure from one point per period and bin depends on where the samples fall. The same
+6 mm run's MPS pressure at P1 left scored 169 Pa RMS from 1 ms samples and 148 Pa from every
+second of them with the point values, 123 and 125 Pa with the bin means (docs/measured.md).
 
 The impulse error is the error of the impulse per period (the period mean of the pressure times
 T), the RMS error is in Pa.
@@ -55,6 +61,34 @@ class Score:
         """The shift as a fraction of the period, in [-1/2, 1/2)."""
         n = self.phase.size
         return float(((self.shift_bins + n // 2) % n - n // 2) / n)
+
+
+def bin_average(
+    time: np.ndarray,
+    pressure: np.ndarray,
+    period: float,
+    periods=SCORED_PERIODS,
+    n_bins: int = SCORE_BINS,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Step 1: ``(bin centres, mean pressure per bin)`` over the samples with ``t`` in
+    ``[first period T, (last + 1) T)`` of ``periods``; bin j holds the samples whose phase
+    ``(t / T) mod 1`` lies in ``[j, j + 1) / n_bins`` (uniform samples: each weighs the same).
+    ValueError when a bin gets no sample (an output interval longer than ``T / n_bins``)."""
+    time = np.asarray(time, float)
+    pressure = np.asarray(pressure, float)
+    n_bins = int(n_bins)
+    start, end = min(periods) * period, (max(periods) + 1) * period
+    inside = (time >= start - 1e-9 * period) & (time < end - 1e-9 * period)
+    phase = np.mod(time[inside] / period, 1.0)
+    index = np.minimum((phase * n_bins).astype(int), n_bins - 1)
+    count = np.bincount(index, minlength=n_bins)
+    if np.any(count == 0):
+        raise ValueError(
+            f"{int(np.sum(count == 0))} of {n_bins} phase bins hold no sample: the output "
+            f"interval must be shorter than T / {n_bins} = {period / n_bins:.4g} s"
+        )
+    centres = (np.arange(n_bins) + 0.5) / n_bins
+    return centres, np.bincount(index, weights=pressure[inside], minlength=n_bins) / count
 
 
 def measured_on_bins(phase: np.ndarray, pressure: np.ndarray, n_bins: int = SCORE_BINS):
@@ -129,9 +163,7 @@ def score_series(
             f"the record ends at t = {end:.4g} s, before 18 forcing periods "
             f"({18 * period:.4g} s): it cannot be scored over periods 13-18"
         )
-    phase, simulated, _ = peaks.phase_average(
-        time, pressure, period, 0.0, periods=SCORED_PERIODS, n_bins=n_bins
-    )
+    phase, simulated = bin_average(time, pressure, period, SCORED_PERIODS, n_bins)
     _, measured = measured_on_bins(measured_phase, measured_pressure, n_bins)
     return score_curves(phase, simulated, measured, clip)
 

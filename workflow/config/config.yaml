@@ -37,7 +37,7 @@ variants:
          output_interval: 0.002}
       sloshing_T1.3_measured:
         {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [15], periods: 18,
-         output_interval: 0.002}
+         output_interval: 0.001}
     measured_case: sloshing_T1.3_measured
     stability:
       courant:
@@ -90,10 +90,11 @@ variants:
         {scene: sloshing_T1.7, kind: sloshing, probe: P1_left, spacings_mm: [14, 12, 10],
          periods: 12, output_interval: 0.002, realizations: 2, member_spacings_mm: [14]}
       # the comparison with the measured trace (Fig. 6): the scenes' 18 periods, scored over
-      # periods 13-18, at the finest spacing that fits the budget
+      # periods 13-18, at the finest spacing that fits the budget, sampled as the scene is
+      # (1 ms: the score of a spiky pressure depends a little on it, docs/measured.md)
       sloshing_T1.3_measured:
         {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [6], periods: 18,
-         output_interval: 0.002}
+         output_interval: 0.001}
     measured_case: sloshing_T1.3_measured
     stability:
       courant:
