@@ -22,7 +22,7 @@ variants:
     cases:
       dambreak:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [14, 12, 10], end: 0.45,
-         output_interval: 0.002, realizations: 2}
+         output_interval: 0.002, realizations: 2, member_spacings_mm: [10]}
       dambreak_lobovsky:
         {scene: dambreak_lobovsky, kind: lobovsky, probe: sensor1, spacings_mm: [30], end: 0.8,
          output_interval: 0.004}
@@ -42,7 +42,7 @@ variants:
     stability:
       courant:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [20], end: 0.3,
-         output_interval: 0.01, sweep: {key: time.cfl, values: [0.05, 0.2, 0.8]}}
+         output_interval: 0.01, sweep: {key: time.cfl, values: [0.2, 0.8]}}
       long_rest:
         {scene: hydrostatic, kind: hydrostatic, probe: d250, spacings_mm: [30], end: 3.0,
          output_interval: 0.02}
