@@ -413,6 +413,16 @@ SCENE_SCHEMA: dict[str, Any] = _object(
                     minimum=0,
                     default=0,
                 ),
+                "relaxation_time": _number(
+                    "Time scale tau (s) over which u_ALE is tied to the particle velocity: "
+                    "before eq. (8) of every step, u_ALE += min(dt / tau, 1) (u^n - u_ALE); "
+                    "0 = off, as in the paper. Without it the sub-flow drifts from the particle "
+                    "flow and P_ALE carries 0.7 of the wall load at T = 1.3 s (docs/measured.md). "
+                    "Project addition; the default is the paper's until one is chosen by "
+                    "measurement.",
+                    minimum=0,
+                    default=0.0,
+                ),
                 "tolerance": _number(
                     "Relative residual tolerance of the eq. (10) solve; null = "
                     "pressure_solver.tolerance. The sub-flow never moves a particle, so its "

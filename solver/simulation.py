@@ -314,6 +314,11 @@ class Simulation:
         self.steps_done = getattr(self, "steps_done", 0) + 1
         if sf["resync_interval"] and self.steps_done % sf["resync_interval"] == 0:
             self.velocity_ale[:] = self.velocity_start
+        if sf["relaxation_time"] > 0.0:
+            factor = min(dt / sf["relaxation_time"], 1.0)
+            subflow.relax_towards_particles(
+                self.velocity_ale, self.velocity_start, self.kind, factor
+            )
         node_velocity = self.velocity if sf["node_velocity"] == "new" else self.velocity_start
         unknown = self.unknown
         if sf["surface_set"] == "open":

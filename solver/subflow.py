@@ -89,7 +89,9 @@ choice is not clear-cut):
   a factor of about 3 per step after 320 steps, but it feeds the particle jitter in: eigenvalues
   up to 2.3), ``free`` leaves the band to eqs. (8)-(11).
 - Synchronisation.  ``u_ALE = u`` at t = 0; ``subflow.resync_interval`` steps (0 = never, the
-  default) re-synchronises it with the particle velocity.  The drift ``rms|u_ALE - u|`` is written
+  default) re-synchronises it with the particle velocity; ``subflow.relaxation_time`` tau
+  (0 = off, the default) relaxes it towards the particle velocity on the time scale tau
+  (:func:`relax_towards_particles`).  The drift ``rms|u_ALE - u|`` is written
   per output sample so its size stays visible.
 - Runaway particles.  In splashes and thin sheets the approximate projection can still amplify
   u_ALE locally.  :func:`reset_runaways` sets ``u_ALE = u`` on a runaway particle, with the
@@ -561,6 +563,26 @@ def extrapolate_band(position, velocity_ale, velocity, kind, band, start, index,
         else:
             velocity_ale[i, 0] = velocity[i, 0]
             velocity_ale[i, 1] = velocity[i, 1]
+
+
+@numba.njit(parallel=True, cache=True)
+def relax_towards_particles(velocity_ale, velocity, kind, factor):
+    """``u_ALE += factor (u - u_ALE)`` on the fluid particles (``subflow.relaxation_time``).
+
+    Applied to ``u_ALE^n`` with the particle velocity ``u^n`` before eq. (8), with
+    ``factor = min(dt / tau, 1)``: the term ``(u - u_ALE) / tau`` added to the right-hand side
+    of eq. (8), integrated explicitly.  The sub-flow describes the flow of the particles on
+    their own arrangement, but nothing in eqs. (8)-(11) keeps its momentum that of the
+    particles: the free-surface band and the runaway resets change it, and in the sloshing tank
+    it drifts to 0.7 of the particles' sloshing momentum (docs/measured.md).  With it the
+    sub-flow follows the particle flow on time scales longer than ``tau``, and keeps its own,
+    smoother dynamics (impacts, the pressure waves of ``sound_speed``) on shorter ones.
+    """
+    for i in prange(velocity.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        velocity_ale[i, 0] += factor * (velocity[i, 0] - velocity_ale[i, 0])
+        velocity_ale[i, 1] += factor * (velocity[i, 1] - velocity_ale[i, 1])
 
 
 @numba.njit(parallel=True, cache=True)

@@ -316,6 +316,32 @@ def test_runaway_sub_flow_velocities_are_reset_to_the_particle_velocity():
     assert np.array_equal(velocity_ale, [[1.5, 0.0], [1.0, 0.0], [0.0, -2.0], [9.0, 9.0]])
 
 
+def test_relaxation_moves_the_sub_flow_towards_the_particles_by_the_factor():
+    kind = np.array([FLUID, FLUID, 1], np.int8)
+    velocity = np.array([[1.0, 2.0], [-1.0, 0.0], [5.0, 5.0]])
+    velocity_ale = np.array([[0.0, 0.0], [1.0, 4.0], [9.0, 9.0]])
+    subflow.relax_towards_particles(velocity_ale, velocity, kind, 0.25)
+    # a quarter of the way to u; wall particles keep the wall velocity
+    assert np.array_equal(velocity_ale, [[0.25, 0.5], [0.5, 3.0], [9.0, 9.0]])
+
+
+def test_relaxation_shorter_than_a_step_is_a_resync_every_step():
+    """min(dt / tau, 1) = 1: u_ALE = u^n before eq. (8), what resync_interval = 1 does; and the
+    relaxation changes the sub-flow only, never a particle.  (u_ALE + (u - u_ALE) is u to
+    round-off, not bit for bit: P_ALE agrees to 3e-13 Pa of 1.4 kPa, against 1.2 kPa of
+    difference from the paper's sub-flow.)"""
+    relaxed = solver.run(_tiny("subflow", "subflow.relaxation_time=1.0e-9"))
+    resynced = solver.run(_tiny("subflow", "subflow.resync_interval=1"))
+    paper = solver.run(_tiny("subflow"))
+    scale = float(np.abs(resynced.particle_pressure).max())
+    np.testing.assert_allclose(
+        relaxed.particle_pressure, resynced.particle_pressure, atol=1e-9 * scale
+    )
+    assert np.array_equal(relaxed.particle_x, paper.particle_x)
+    assert np.array_equal(relaxed.pressure_mps, paper.pressure_mps)
+    assert float(np.abs(relaxed.particle_pressure - paper.particle_pressure).max()) > 0.1 * scale
+
+
 def test_a_sub_flow_stopped_at_a_wall_is_not_a_runaway():
     kind = np.full(4, FLUID, np.int8)
     velocity = np.array([[3.0, 0.0], [3.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
