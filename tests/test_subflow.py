@@ -435,3 +435,33 @@ def test_compressible_sub_flow_stops_falling_water_with_the_water_hammer_pressur
         deficit[l0] = 1.0 - rows[np.searchsorted(rows[:, 0], 0.8), 1]
     assert 0.0 < deficit[0.0075] <= 0.15 and 0.0 < deficit[0.015] <= 0.25
     assert deficit[0.0075] <= 0.7 * deficit[0.015]  # converges with the spacing
+
+
+def test_p_ale_impulse_ratio_at_a_coarse_spacing_regression():
+    """Regression tier (issue 18): the P_ALE / MPS impulse ratio at P1 over periods 4-8 of the
+    T = 1.3 s tank at l0 = 15 mm, both walls.  Measured on 6 realizations (the exact lattice on
+    1 and 2 threads, seeds 1-4 on 1 thread): 0.70-0.81 (left 0.70, 0.74, 0.74, 0.75, 0.78, 0.80;
+    right 0.73, 0.74, 0.74, 0.78, 0.79, 0.81).  The band [0.6, 0.9] holds that spread with a
+    margin of about its own width; it pins the known deficit of the paper's sub-flow
+    (docs/measured.md), so a change of the sub-flow that moves it must move this band with the
+    measurement that justifies it."""
+    period = 1.3
+    ds = solver.run(
+        load_scene(
+            "sloshing_T1.3",
+            [
+                "resolution.l0=0.015",
+                "method=subflow",
+                f"time.end={8 * period}",
+                "time.output_interval=0.001",
+                "snapshots=[]",
+            ],
+        )
+    )
+    assert ds.attrs["status"] == "completed"
+    t = ds.time.values
+    analysed = (t >= 3 * period) & (t < 8 * period)
+    for probe in ("P1_left", "P1_right"):
+        ale = np.trapezoid(ds.pressure.sel(probe=probe).values[analysed], t[analysed])
+        mps = np.trapezoid(ds.pressure_mps.sel(probe=probe).values[analysed], t[analysed])
+        assert 0.6 < ale / mps < 0.9, (probe, ale / mps)
