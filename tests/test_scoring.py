@@ -113,11 +113,21 @@ def synthetic_run(path, scene_name="sloshing_T1.3", periods=18):
     time = np.arange(0.0, periods * period + 1e-9, 1e-3)
     left = 0.9 * impact((time / period) % 1.0)
     right = impact((time / period + 0.5) % 1.0)
-    scene = {"name": scene_name, "method": "original", "motion": {"period": period}}
+    scene = {
+        "name": scene_name,
+        "method": "original",
+        "motion": {"period": period},
+        "fluid": {"perturbation": 0.0, "seed": 0},
+    }
     ds = xr.Dataset(
         {"pressure": (("time", "probe"), np.stack([left, right], axis=1))},
         coords={"time": time, "probe": ["P1_left", "P1_right"]},
-        attrs={"scene_json": json.dumps(scene), "l0": 0.01},
+        attrs={
+            "scene_json": json.dumps(scene),
+            "l0": 0.01,
+            "method": "original",
+            "status": "completed",
+        },
     )
     ds.to_netcdf(path)
     return path
@@ -192,3 +202,19 @@ def test_bin_means_need_a_sample_in_every_bin():
         scoring.bin_average(time, np.ones_like(time), period)
     phase, mean = scoring.bin_average(np.arange(0.0, 18 * period, 1e-3), np.ones(23400), period)
     assert phase.size == 200 and np.all(mean == 1.0)
+
+
+def test_fig6_draws_the_scored_curves_and_the_trace(tmp_path):
+    import pandas as pd
+
+    from solver.analysis import plots
+
+    run = synthetic_run(tmp_path / "run.nc")
+    plots.fig6_measured([str(run)], tmp_path / "fig6", "Fig. 6", "sloshing_T1.3")
+    assert (tmp_path / "fig6.png").stat().st_size > 0
+    data = pd.read_csv(tmp_path / "fig6.csv")
+    phase = data[data["panel"] == "phase average"]
+    assert set(phase["series"]) == {"original MPS P1_left", "original MPS P1_right", "measured"}
+    # the drawn curve is the scored one: aligned, clipped, on 200 bins
+    left = phase[phase["series"] == "original MPS P1_left"]
+    assert len(left) == 200 and left["pressure_pa"].max() <= 2500.0

@@ -316,6 +316,129 @@ def _phase_panel(ax, method, members, probe) -> pd.DataFrame:
     )
 
 
+#: the curves of the Fig. 6 comparison: (method of the run, variable, label, line style)
+_SCORED_CURVES = (
+    ("original", "pressure", "original MPS", "-"),
+    ("subflow", "pressure", "present: P_ALE", "-"),
+    ("subflow", "pressure_mps", "present run: its MPS pressure", "--"),
+)
+
+
+def fig6_measured(run_files, stem, title, measured_case) -> None:
+    """Fig. 6 style against the experiment (issue 18): per end wall (P1 left and right) the
+    phase average over periods 13-18 of each method's pressure (member 0), aligned on the
+    measured trace and clipped at 2500 Pa as the score does (:mod:`solver.analysis.scoring`),
+    and the last three periods overlaid with the measured trace repeated (aligned on the first
+    curve). Runs that do not cover 18 periods are named in a note, not scored."""
+    from solver.analysis import scoring
+
+    measured = experiments.find_measured_series(measured_case, "P1")
+    runs = [_open(f) for f in run_files]
+    groups = _by_method(runs)
+    probes = [str(p) for p in runs[0]["probe"].values if str(p).split("_")[0] == "P1"]
+    fig, axes = plt.subplots(
+        len(probes),
+        2,
+        figsize=(12, 3.2 * len(probes)),
+        squeeze=False,
+        gridspec_kw={"width_ratios": [1, 1.6]},
+    )
+    rows, notes = [], []
+    if measured is None:
+        notes.append(f"No measured series for {measured_case} in data/experiments/.")
+    for (ax_phase, ax_time), probe in zip(axes, probes, strict=True):
+        anchor_shift = None
+        for method, variable, label, style in _SCORED_CURVES:
+            if method not in groups or variable not in groups[method][0]:
+                continue
+            ds = groups[method][0]
+            t, p = study._probe_series(ds, probe, variable)
+            period = float(_scene(ds)["motion"]["period"])
+            colour = METHOD_COLOUR[method]
+            if measured is None or not scoring.scorable(t, period):
+                notes.append(f"{label} ({probe}): {_status_note(ds) or 'fewer than 18 periods'}")
+                continue
+            score = scoring.score_series(t, p, period, measured.abscissa, measured.pressure)
+            name = f"{label}, l0={ds.attrs['l0'] * 1e3:g} mm"
+            ax_phase.plot(
+                score.phase,
+                score.simulated,
+                style,
+                color=colour,
+                lw=1.0,
+                label=f"{name}: {score.impulse_error:+.1%}, {score.rms_pa:.0f} Pa",
+            )
+            last = (t >= 15 * period) & (t <= 18 * period)
+            ax_time.plot(t[last], p[last], style, color=colour, lw=0.7, label=name)
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "series": f"{label} {probe}",
+                        "panel": "phase average",
+                        "x": score.phase,
+                        "pressure_pa": score.simulated,
+                    }
+                )
+            )
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "series": f"{label} {probe}",
+                        "panel": "periods 16-18",
+                        "x": t[last],
+                        "pressure_pa": p[last],
+                    }
+                )
+            )
+            if anchor_shift is None:
+                anchor_shift, anchor_period, anchor_label = score.shift_phase, period, label
+                ax_phase.plot(score.phase, score.measured, "k-", lw=1.4, label="measured")
+                rows.append(
+                    pd.DataFrame(
+                        {
+                            "series": "measured",
+                            "panel": "phase average",
+                            "x": score.phase,
+                            "pressure_pa": score.measured,
+                        }
+                    )
+                )
+        if anchor_shift is not None:
+            # the trace's phase phi sits at simulated phase phi + shift (Score.simulated)
+            k = np.arange(14, 19)[:, None]
+            tm = ((k + measured.abscissa[None, :] + anchor_shift) * anchor_period).ravel()
+            pm = np.tile(measured.pressure, k.size)
+            inside = (tm >= 15 * anchor_period) & (tm <= 18 * anchor_period)
+            ax_time.plot(
+                tm[inside], pm[inside], "k-", lw=1.0, label=f"measured (aligned on {anchor_label})"
+            )
+        ax_phase.set(
+            xlabel="phase of the measured trace",
+            ylabel=f"pressure at {probe} (Pa)",
+            title=f"{probe}: periods 13-18, aligned, clipped at 2500 Pa (impulse error, RMS)",
+        )
+        ax_time.set(
+            xlabel="time (s)", ylabel=f"pressure at {probe} (Pa)", title=f"{probe}: periods 16-18"
+        )
+        for ax in (ax_phase, ax_time):
+            ax.title.set_fontsize(8)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=6, loc="upper right")
+    if measured is not None:
+        notes.insert(
+            0,
+            "Measured: "
+            + measured.metadata["source"].split(":")[0].strip()
+            + "; a digitised, phase-folded trace whose phase origin is not stated: each "
+            "simulation is aligned on it by circular cross-correlation.",
+        )
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    if notes:  # under the axes, where no curve or legend can hide it
+        fig.text(0.01, -0.01, "\n".join(notes), va="top", fontsize=7)
+    save(fig, stem, pd.concat(rows, ignore_index=True) if rows else pd.DataFrame())
+
+
 def fig5_snapshots(particle_files, stem, title) -> None:
     """Fig. 5 style: particle snapshots over one period after the ramp, coloured by pressure;
     one row per method (a run that stopped before the snapshots shows a note)."""
