@@ -417,7 +417,7 @@ SCENE_SCHEMA: dict[str, Any] = _object(
                     "Time scale tau (s) over which u_ALE is tied to the particle velocity: "
                     "before eq. (8) of every step, u_ALE += min(dt / tau, 1) (u^n - u_ALE); "
                     "0 = off, as in the paper. Without it the sub-flow drifts from the particle "
-                    "flow and P_ALE carries 0.7 of the wall load at T = 1.3 s (docs/measured.md). "
+                    "flow and P_ALE carries less than the wall load (docs/measured.md). "
                     "Project addition; the default is the paper's until one is chosen by "
                     "measurement.",
                     minimum=0,

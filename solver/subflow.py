@@ -574,7 +574,7 @@ def relax_towards_particles(velocity_ale, velocity, kind, factor):
     of eq. (8), integrated explicitly.  The sub-flow describes the flow of the particles on
     their own arrangement, but nothing in eqs. (8)-(11) keeps its momentum that of the
     particles: the free-surface band and the runaway resets change it, and in the sloshing tank
-    it drifts to 0.7 of the particles' sloshing momentum (docs/measured.md).  With it the
+    it drifts below the particles' sloshing momentum (measured: docs/measured.md).  With it the
     sub-flow follows the particle flow on time scales longer than ``tau``, and keeps its own,
     smoother dynamics (impacts, the pressure waves of ``sound_speed``) on shorter ones.
     """

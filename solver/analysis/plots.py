@@ -335,7 +335,7 @@ def fig6_measured(run_files, stem, title, measured_case) -> None:
     measured = experiments.find_measured_series(measured_case, "P1")
     runs = [_open(f) for f in run_files]
     groups = _by_method(runs)
-    probes = [str(p) for p in runs[0]["probe"].values if str(p).split("_")[0] == "P1"]
+    probes = scoring.p1_probes(runs[0])
     fig, axes = plt.subplots(
         len(probes),
         2,

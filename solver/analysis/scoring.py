@@ -13,10 +13,8 @@ them:
    of the two curves with their means removed (the trace's phase origin is arbitrary);
 5. impulse error = mean(sim) / mean(measured) - 1 and RMS = sqrt(mean((sim - measured)^2)).
 
-Why bin means and not the series interpolated at the bin centres: a 200-bin phase average of a
-spiky pressure from one point per period and bin depends on where the samples fall. The same
-6 mm run's MPS pressure at P1 left scored 169 Pa RMS from 1 ms samples and 148 Pa from every
-second of them with the point values, 123 and 125 Pa with the bin means (docs/measured.md).
+Bin means, not the series interpolated at the bin centres: one point per period and bin makes
+the score of a spiky pressure depend on where its samples fall (measured: docs/measured.md).
 
 The impulse error is the error of the impulse per period (the period mean of the pressure times
 T), the RMS error is in Pa.
@@ -173,6 +171,11 @@ def score_series(
 SCORED_VARIABLES = {"pressure": "", "pressure_mps": "_mps"}
 
 
+def p1_probes(ds) -> list[str]:
+    """The run's probes at the measured sensor P1 (``P1``, ``P1_left``, ``P1_right``, ...)."""
+    return [str(p) for p in ds["probe"].values if str(p).split("_")[0] == "P1"]
+
+
 def score_run(ds, measured) -> list[dict]:
     """Score every P1 probe (``P1``, ``P1_left``, ``P1_right``, ...) of a sloshing run covering
     18 forcing periods against a measured series (:class:`experiments.MeasuredSeries`, phase-
@@ -187,7 +190,7 @@ def score_run(ds, measured) -> list[dict]:
         raise ValueError("the score needs a phase-folded measured series")
     time = ds["time"].values.astype(float)
     rows = []
-    probes = [str(p) for p in ds["probe"].values if str(p).split("_")[0] == "P1"]
+    probes = p1_probes(ds)
     for variable, suffix in SCORED_VARIABLES.items():
         if variable not in ds:
             continue
