@@ -423,6 +423,14 @@ SCENE_SCHEMA: dict[str, Any] = _object(
                     minimum=0,
                     default=0.0,
                 ),
+                "relaxation": _enum(
+                    "What relaxation_time relaxes: velocity = every fluid particle's u_ALE "
+                    "towards its u; momentum = only the mean of u_ALE over the fluid towards the "
+                    "mean of u (a uniform correction: the sub-flow's momentum). Project "
+                    "addition (docs/measured.md).",
+                    ["velocity", "momentum"],
+                    "velocity",
+                ),
                 "tolerance": _number(
                     "Relative residual tolerance of the eq. (10) solve; null = "
                     "pressure_solver.tolerance. The sub-flow never moves a particle, so its "

@@ -316,9 +316,12 @@ class Simulation:
             self.velocity_ale[:] = self.velocity_start
         if sf["relaxation_time"] > 0.0:
             factor = min(dt / sf["relaxation_time"], 1.0)
-            subflow.relax_towards_particles(
-                self.velocity_ale, self.velocity_start, self.kind, factor
+            relax = (
+                subflow.relax_towards_particles
+                if sf["relaxation"] == "velocity"
+                else subflow.relax_mean_towards_particles
             )
+            relax(self.velocity_ale, self.velocity_start, self.kind, factor)
         node_velocity = self.velocity if sf["node_velocity"] == "new" else self.velocity_start
         unknown = self.unknown
         if sf["surface_set"] == "open":

@@ -585,6 +585,38 @@ def relax_towards_particles(velocity_ale, velocity, kind, factor):
         velocity_ale[i, 1] += factor * (velocity[i, 1] - velocity_ale[i, 1])
 
 
+@numba.njit(cache=True)
+def relax_mean_towards_particles(velocity_ale, velocity, kind, factor):
+    """``u_ALE += factor (<u> - <u_ALE>)`` on the fluid particles, ``<.>`` the mean over the
+    fluid (``subflow.relaxation: momentum``); returns the correction added (m/s, x and y).
+
+    The fluid particles have equal mass, so this relaxes the sub-flow's momentum
+    ``sum m u_ALE`` towards the particles' ``sum m u`` on the time scale tau and leaves every
+    difference between the two fields other than their mean alone: the sub-flow keeps its own
+    local, smoother flow, and no particle jitter is copied into it.  The uniform correction is
+    divergence free inside the fluid; where it points into a wall eq. (10) stops it, so the
+    momentum it restores reaches the walls through P_ALE (the force balance,
+    docs/forces.md).  Applied before eq. (8), as :func:`relax_towards_particles`.
+    """
+    count = 0
+    sum_x = 0.0
+    sum_y = 0.0
+    for i in range(velocity.shape[0]):
+        if kind[i] == FLUID:
+            count += 1
+            sum_x += velocity[i, 0] - velocity_ale[i, 0]
+            sum_y += velocity[i, 1] - velocity_ale[i, 1]
+    if count == 0:
+        return 0.0, 0.0
+    shift_x = factor * sum_x / count
+    shift_y = factor * sum_y / count
+    for i in range(velocity.shape[0]):
+        if kind[i] == FLUID:
+            velocity_ale[i, 0] += shift_x
+            velocity_ale[i, 1] += shift_y
+    return shift_x, shift_y
+
+
 @numba.njit(parallel=True, cache=True)
 def reset_runaways(velocity_ale, velocity, kind, limit, excess_speed):
     """``u_ALE = u`` on the runaway fluid particles; returns how many.

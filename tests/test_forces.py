@@ -93,6 +93,12 @@ def test_force_balance_of_a_run_that_satisfies_it():
     summary = forces.balance_summary(table)
     # the window means are exact integrals of the linear interpolation: error O(dt^2)
     assert summary["relative_error"] < 1e-5
+    assert summary["slope"] == pytest.approx(1.0, abs=1e-5)
+    # a pressure that carries 80 % of the load has slope 0.8
+    half = _synthetic_run()
+    half["wall_force"] = 0.8 * half["wall_force"]
+    slope = forces.balance_summary(forces.force_balance(half))["slope"]
+    assert slope == pytest.approx(0.8, abs=1e-4)
     # a wrong mass (the acceleration term off by 10 %) is seen
     ds = _synthetic_run()
     ds["tank_acceleration"] = 1.1 * ds["tank_acceleration"]

@@ -325,6 +325,24 @@ def test_relaxation_moves_the_sub_flow_towards_the_particles_by_the_factor():
     assert np.array_equal(velocity_ale, [[0.25, 0.5], [0.5, 3.0], [9.0, 9.0]])
 
 
+def test_momentum_relaxation_moves_only_the_mean_of_the_sub_flow():
+    kind = np.array([FLUID, FLUID, FLUID, 1], np.int8)
+    velocity = np.array([[1.0, 2.0], [-1.0, 0.0], [3.0, 1.0], [5.0, 5.0]])
+    velocity_ale = np.array([[0.0, 0.0], [1.0, 4.0], [-4.0, -1.0], [9.0, 9.0]])
+    before = velocity_ale.copy()
+    shift = subflow.relax_mean_towards_particles(velocity_ale, velocity, kind, 0.25)
+    fluid = kind == FLUID
+    # the fluid mean of u_ALE moves a quarter of the way to that of u: (1, 1) - (-1, 1) = (2, 0)
+    np.testing.assert_allclose(shift, [0.5, 0.0])
+    np.testing.assert_allclose(
+        velocity_ale[fluid].mean(axis=0),
+        before[fluid].mean(axis=0) + 0.25 * (velocity - before)[fluid].mean(axis=0),
+    )
+    # every particle gets the same correction, so the sub-flow's own shape is kept
+    np.testing.assert_allclose(velocity_ale[fluid] - before[fluid], [[0.5, 0.0]] * 3)
+    assert np.array_equal(velocity_ale[3], [9.0, 9.0])  # wall particles keep the wall velocity
+
+
 def test_relaxation_shorter_than_a_step_is_a_resync_every_step():
     """min(dt / tau, 1) = 1: u_ALE = u^n before eq. (8), what resync_interval = 1 does; and the
     relaxation changes the sub-flow only, never a particle.  (u_ALE + (u - u_ALE) is u to

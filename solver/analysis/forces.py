@@ -98,8 +98,11 @@ def force_balance(
 
 def balance_summary(table: pd.DataFrame) -> dict[str, float]:
     """The error of a :func:`force_balance` table: mean and RMS error (N/m), the RMS of the
-    momentum rate, and ``relative_error`` = RMS error / RMS momentum rate."""
-    rms_rate = float(np.sqrt(np.mean(table["momentum_rate"] ** 2)))
+    momentum rate, ``relative_error`` = RMS error / RMS momentum rate, and ``slope``: the
+    least-squares factor (through the origin) of the net force on the momentum rate, 1 for a
+    pressure that carries the whole load, below 1 for one that carries a part of it."""
+    rate = table["momentum_rate"].to_numpy()
+    rms_rate = float(np.sqrt(np.mean(rate**2)))
     rms_error = float(np.sqrt(np.mean(table["error"] ** 2)))
     return {
         "windows": len(table),
@@ -107,6 +110,11 @@ def balance_summary(table: pd.DataFrame) -> dict[str, float]:
         "rms_error": rms_error,
         "rms_momentum_rate": rms_rate,
         "relative_error": rms_error / rms_rate if rms_rate > 0 else math.nan,
+        "slope": (
+            float(np.sum(rate * table["net_force"].to_numpy()) / np.sum(rate**2))
+            if rms_rate > 0
+            else math.nan
+        ),
     }
 
 
