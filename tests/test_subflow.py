@@ -343,6 +343,16 @@ def test_momentum_relaxation_moves_only_the_mean_of_the_sub_flow():
     assert np.array_equal(velocity_ale[3], [9.0, 9.0])  # wall particles keep the wall velocity
 
 
+def test_momentum_relaxation_changes_the_sub_flow_only():
+    relaxed = solver.run(
+        _tiny("subflow", "subflow.relaxation_time=1.0e-9", "subflow.relaxation=momentum")
+    )
+    paper = solver.run(_tiny("subflow"))
+    assert np.array_equal(relaxed.particle_x, paper.particle_x)
+    assert np.array_equal(relaxed.pressure_mps, paper.pressure_mps)
+    assert float(np.abs(relaxed.particle_pressure - paper.particle_pressure).max()) > 0.0
+
+
 def test_relaxation_shorter_than_a_step_is_a_resync_every_step():
     """min(dt / tau, 1) = 1: u_ALE = u^n before eq. (8), what resync_interval = 1 does; and the
     relaxation changes the sub-flow only, never a particle.  (u_ALE + (u - u_ALE) is u to
