@@ -426,9 +426,10 @@ SCENE_SCHEMA: dict[str, Any] = _object(
                 "relaxation": _enum(
                     "What relaxation_time relaxes: velocity = every fluid particle's u_ALE "
                     "towards its u; momentum = only the mean of u_ALE over the fluid towards the "
-                    "mean of u (a uniform correction: the sub-flow's momentum). Project "
+                    "mean of u (a uniform correction: the sub-flow's momentum); smoothed = "
+                    "each u_ALE towards the kernel mean of u over its neighbours. Project "
                     "addition (docs/measured.md).",
-                    ["velocity", "momentum"],
+                    ["velocity", "momentum", "smoothed"],
                     "velocity",
                 ),
                 "tolerance": _number(

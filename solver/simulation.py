@@ -316,12 +316,30 @@ class Simulation:
             self.velocity_ale[:] = self.velocity_start
         if sf["relaxation_time"] > 0.0:
             factor = min(dt / sf["relaxation_time"], 1.0)
-            relax = (
-                subflow.relax_towards_particles
-                if sf["relaxation"] == "velocity"
-                else subflow.relax_mean_towards_particles
-            )
-            relax(self.velocity_ale, self.velocity_start, self.kind, factor)
+            if sf["relaxation"] == "velocity":
+                subflow.relax_towards_particles(
+                    self.velocity_ale, self.velocity_start, self.kind, factor
+                )
+            elif sf["relaxation"] == "momentum":
+                subflow.relax_mean_towards_particles(
+                    self.velocity_ale, self.velocity_start, self.kind, factor
+                )
+            else:
+                if getattr(self, "smoothed_velocity", None) is None or len(
+                    self.smoothed_velocity
+                ) != len(self.velocity_ale):
+                    self.smoothed_velocity = np.zeros_like(self.velocity_ale)
+                subflow.relax_towards_smoothed_particles(
+                    self.position_start,
+                    self.velocity_ale,
+                    self.velocity_start,
+                    self.kind,
+                    self.start,
+                    self.index,
+                    lat.re_gradient,
+                    factor,
+                    self.smoothed_velocity,
+                )
         node_velocity = self.velocity if sf["node_velocity"] == "new" else self.velocity_start
         unknown = self.unknown
         if sf["surface_set"] == "open":

@@ -585,6 +585,48 @@ def relax_towards_particles(velocity_ale, velocity, kind, factor):
         velocity_ale[i, 1] += factor * (velocity[i, 1] - velocity_ale[i, 1])
 
 
+@numba.njit(parallel=True, cache=True)
+def relax_towards_smoothed_particles(
+    position, velocity_ale, velocity, kind, start, index, re, factor, smoothed
+):
+    """``u_ALE += factor (<u>_i - u_ALE)`` on the fluid particles (``subflow.relaxation:
+    smoothed``), ``<u>_i`` the kernel-weighted mean (eq. 2's weight, radius ``re``) of the
+    particle velocity over the fluid neighbours of i (``u_i`` itself where it has none).
+
+    The per-particle tie of :func:`relax_towards_particles` without the particle-scale jitter
+    of ``u``: the weighted mean over the neighbourhood keeps the flow on the kernel's scale and
+    averages the jitter of the MPS particles (about 0.13 m/s rms in still water).
+    ``smoothed`` is a scratch array shaped like ``velocity``.
+    """
+    for i in prange(position.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        xi = position[i, 0]
+        yi = position[i, 1]
+        su = 0.0
+        sv = 0.0
+        wsum = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            if kind[j] != FLUID:
+                continue
+            w = weight(np.hypot(position[j, 0] - xi, position[j, 1] - yi), re)
+            su += w * velocity[j, 0]
+            sv += w * velocity[j, 1]
+            wsum += w
+        if wsum > 0.0:
+            smoothed[i, 0] = su / wsum
+            smoothed[i, 1] = sv / wsum
+        else:
+            smoothed[i, 0] = velocity[i, 0]
+            smoothed[i, 1] = velocity[i, 1]
+    for i in prange(position.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        velocity_ale[i, 0] += factor * (smoothed[i, 0] - velocity_ale[i, 0])
+        velocity_ale[i, 1] += factor * (smoothed[i, 1] - velocity_ale[i, 1])
+
+
 @numba.njit(cache=True)
 def relax_mean_towards_particles(velocity_ale, velocity, kind, factor):
     """``u_ALE += factor (<u> - <u_ALE>)`` on the fluid particles, ``<.>`` the mean over the

@@ -343,6 +343,33 @@ def test_momentum_relaxation_moves_only_the_mean_of_the_sub_flow():
     assert np.array_equal(velocity_ale[3], [9.0, 9.0])  # wall particles keep the wall velocity
 
 
+def test_smoothed_relaxation_keeps_a_linear_flow_and_averages_the_jitter(lattice):
+    position, kind, start, index, interior, c = lattice
+    x, y = position.T
+    linear = np.column_stack([0.4 * x - 0.3 * y + 0.1, 0.2 * x + 0.5 * y - 0.05])
+    # a checkerboard of +-0.01 m/s on top: the particle-scale jitter of the MPS particles
+    sign = (-1.0) ** (np.round(x / L0 - 0.5) + np.round(y / L0 - 0.5))
+    jitter = 0.01 * np.column_stack([sign, -sign])
+    velocity_ale = np.zeros_like(linear)
+    scratch = np.empty_like(linear)
+    subflow.relax_towards_smoothed_particles(
+        position, velocity_ale, linear, kind, start, index, RE, 0.5, scratch
+    )
+    # a symmetric neighbourhood's weighted mean of a linear field is its centre value
+    np.testing.assert_allclose(velocity_ale[interior], 0.5 * linear[interior], atol=1e-12)
+    velocity_ale[:] = 0.0
+    subflow.relax_towards_smoothed_particles(
+        position, velocity_ale, linear + jitter, kind, start, index, RE, 1.0, scratch
+    )
+    # within re = 2.1 l0: 4 neighbours at l0 of the other sign, 4 at sqrt(2) l0 and 4 at 2 l0
+    # of the same sign, so the checkerboard is left times -(w1 - w2 - w4) / (w1 + w2 + w4)
+    w1, w2, w4 = (RE / (r * L0) - 1.0 for r in (1.0, np.sqrt(2.0), 2.0))
+    left = -(w1 - w2 - w4) / (w1 + w2 + w4)  # -0.346
+    np.testing.assert_allclose(
+        velocity_ale[interior], (linear + left * jitter)[interior], rtol=0, atol=1e-12
+    )
+
+
 def test_momentum_relaxation_changes_the_sub_flow_only():
     relaxed = solver.run(
         _tiny("subflow", "subflow.relaxation_time=1.0e-9", "subflow.relaxation=momentum")
