@@ -542,27 +542,35 @@ def extrapolate_band(position, velocity_ale, velocity, kind, band, start, index,
     none (a detached drop or a thin jet carries no sub-flow pressure).  Band particles read only
     particles outside the band, so the update is order-independent."""
     for i in prange(position.shape[0]):
-        if not band[i]:
+        if band[i]:
+            _fluid_mean(
+                position, velocity_ale, velocity, kind, band, start, index, re, i, velocity_ale
+            )
+
+
+@numba.njit(cache=True)
+def _fluid_mean(position, values, fallback, kind, skip, start, index, re, i, out):
+    """``out[i]``: the mean of ``values`` over the fluid neighbours j of i with ``skip[j]``
+    false, weighted by the kernel of eq. (2) (radius ``re``); ``fallback[i]`` without any."""
+    xi = position[i, 0]
+    yi = position[i, 1]
+    su = 0.0
+    sv = 0.0
+    wsum = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        if kind[j] != FLUID or skip[j]:
             continue
-        xi = position[i, 0]
-        yi = position[i, 1]
-        su = 0.0
-        sv = 0.0
-        wsum = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            if kind[j] != FLUID or band[j]:
-                continue
-            w = weight(np.hypot(position[j, 0] - xi, position[j, 1] - yi), re)
-            su += w * velocity_ale[j, 0]
-            sv += w * velocity_ale[j, 1]
-            wsum += w
-        if wsum > 0.0:
-            velocity_ale[i, 0] = su / wsum
-            velocity_ale[i, 1] = sv / wsum
-        else:
-            velocity_ale[i, 0] = velocity[i, 0]
-            velocity_ale[i, 1] = velocity[i, 1]
+        w = weight(np.hypot(position[j, 0] - xi, position[j, 1] - yi), re)
+        su += w * values[j, 0]
+        sv += w * values[j, 1]
+        wsum += w
+    if wsum > 0.0:
+        out[i, 0] = su / wsum
+        out[i, 1] = sv / wsum
+    else:
+        out[i, 0] = fallback[i, 0]
+        out[i, 1] = fallback[i, 1]
 
 
 @numba.njit(parallel=True, cache=True)
@@ -598,28 +606,10 @@ def relax_towards_smoothed_particles(
     averages the jitter of the MPS particles (about 0.13 m/s rms in still water).
     ``smoothed`` is a scratch array shaped like ``velocity``.
     """
+    keep_all = np.zeros(position.shape[0], np.bool_)
     for i in prange(position.shape[0]):
-        if kind[i] != FLUID:
-            continue
-        xi = position[i, 0]
-        yi = position[i, 1]
-        su = 0.0
-        sv = 0.0
-        wsum = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            if kind[j] != FLUID:
-                continue
-            w = weight(np.hypot(position[j, 0] - xi, position[j, 1] - yi), re)
-            su += w * velocity[j, 0]
-            sv += w * velocity[j, 1]
-            wsum += w
-        if wsum > 0.0:
-            smoothed[i, 0] = su / wsum
-            smoothed[i, 1] = sv / wsum
-        else:
-            smoothed[i, 0] = velocity[i, 0]
-            smoothed[i, 1] = velocity[i, 1]
+        if kind[i] == FLUID:
+            _fluid_mean(position, velocity, velocity, kind, keep_all, start, index, re, i, smoothed)
     for i in prange(position.shape[0]):
         if kind[i] != FLUID:
             continue
