@@ -113,6 +113,11 @@ class Simulation:
             self.rhs_ale = np.zeros(n)
             self.surface_band = np.zeros(n, np.bool_)  # marked by subflow.pressure_system
             self.unknown_ale = np.zeros(n, np.bool_)
+            if scene["subflow"]["relaxation"] == "smoothed":
+                # scratch of subflow.relax_towards_smoothed_particles: <u>_i, and no particle
+                # left out of the mean but the non-fluid ones
+                self.smoothed_velocity = np.zeros((n, 2))
+                self.none_skipped = np.zeros(n, np.bool_)
             self.permuted += [
                 "velocity_ale",
                 "pressure_ale",
@@ -325,15 +330,12 @@ class Simulation:
                     self.velocity_ale, self.velocity_start, self.kind, factor
                 )
             else:
-                if getattr(self, "smoothed_velocity", None) is None or len(
-                    self.smoothed_velocity
-                ) != len(self.velocity_ale):
-                    self.smoothed_velocity = np.zeros_like(self.velocity_ale)
                 subflow.relax_towards_smoothed_particles(
                     self.position_start,
                     self.velocity_ale,
                     self.velocity_start,
                     self.kind,
+                    self.none_skipped,
                     self.start,
                     self.index,
                     lat.re_gradient,

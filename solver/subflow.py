@@ -595,7 +595,7 @@ def relax_towards_particles(velocity_ale, velocity, kind, factor):
 
 @numba.njit(parallel=True, cache=True)
 def relax_towards_smoothed_particles(
-    position, velocity_ale, velocity, kind, start, index, re, factor, smoothed
+    position, velocity_ale, velocity, kind, skip, start, index, re, factor, smoothed
 ):
     """``u_ALE += factor (<u>_i - u_ALE)`` on the fluid particles (``subflow.relaxation:
     smoothed``), ``<u>_i`` the kernel-weighted mean (eq. 2's weight, radius ``re``) of the
@@ -604,12 +604,12 @@ def relax_towards_smoothed_particles(
     The per-particle tie of :func:`relax_towards_particles` without the particle-scale jitter
     of ``u``: the weighted mean over the neighbourhood keeps the flow on the kernel's scale and
     averages the jitter of the MPS particles (about 0.13 m/s rms in still water).
-    ``smoothed`` is a scratch array shaped like ``velocity``.
+    ``skip``: particles left out of the means besides the non-fluid ones (all false in a run);
+    ``smoothed``: a scratch array shaped like ``velocity``.
     """
-    keep_all = np.zeros(position.shape[0], np.bool_)
     for i in prange(position.shape[0]):
         if kind[i] == FLUID:
-            _fluid_mean(position, velocity, velocity, kind, keep_all, start, index, re, i, smoothed)
+            _fluid_mean(position, velocity, velocity, kind, skip, start, index, re, i, smoothed)
     for i in prange(position.shape[0]):
         if kind[i] != FLUID:
             continue

@@ -352,14 +352,15 @@ def test_smoothed_relaxation_keeps_a_linear_flow_and_averages_the_jitter(lattice
     jitter = 0.01 * np.column_stack([sign, -sign])
     velocity_ale = np.zeros_like(linear)
     scratch = np.empty_like(linear)
+    none = np.zeros(len(position), np.bool_)
     subflow.relax_towards_smoothed_particles(
-        position, velocity_ale, linear, kind, start, index, RE, 0.5, scratch
+        position, velocity_ale, linear, kind, none, start, index, RE, 0.5, scratch
     )
     # a symmetric neighbourhood's weighted mean of a linear field is its centre value
     np.testing.assert_allclose(velocity_ale[interior], 0.5 * linear[interior], atol=1e-12)
     velocity_ale[:] = 0.0
     subflow.relax_towards_smoothed_particles(
-        position, velocity_ale, linear + jitter, kind, start, index, RE, 1.0, scratch
+        position, velocity_ale, linear + jitter, kind, none, start, index, RE, 1.0, scratch
     )
     # within re = 2.1 l0: 4 neighbours at l0 of the other sign, 4 at sqrt(2) l0 and 4 at 2 l0
     # of the same sign, so the checkerboard is left times -(w1 - w2 - w4) / (w1 + w2 + w4)
