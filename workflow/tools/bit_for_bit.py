@@ -1,0 +1,187 @@
+"""Bit-for-bit comparison of two revisions' results (the behaviour-preserving refactor check).
+
+    python workflow/tools/bit_for_bit.py compare BEFORE_DIR AFTER_DIR
+    python workflow/tools/bit_for_bit.py scenes OUT_DIR      # a fast set of short runs
+    python workflow/tools/bit_for_bit.py study REV_BEFORE REV_AFTER WORK_DIR
+
+``compare`` opens every ``*.nc`` under BEFORE_DIR, finds the same relative path under AFTER_DIR
+and compares every variable and coordinate with ``numpy.array_equal`` (NaN equal to NaN); the
+attributes are compared too, except those that are timings or versions (``IGNORED_ATTRS``).
+Exit status 1 if anything differs or a file is missing on either side.
+
+``scenes`` runs a fixed set of short scenes (both methods, every sub-flow relaxation, each
+pressure solver, the three motion kinds, snapshots and wall forces) through ``solver.run`` and
+writes one netCDF per scene: the fast check between refactor steps.
+
+``study`` checks out both revisions into WORK_DIR (``git worktree``), runs the quick study
+(``snakemake -j2 --config study=quick``) in each with that revision's solver on PYTHONPATH and
+compares their ``results/`` trees.
+"""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+#: attributes that record how long or with what a run was made, not what it computed
+IGNORED_ATTRS = {"wall_time_s", "solver_version", "particle_steps_per_s"}
+
+
+def _ignored(name):
+    """A timing (``time_<part>_s``, the wall time, the throughput) or the version."""
+    return name in IGNORED_ATTRS or (name.startswith("time_") and name.endswith("_s"))
+
+
+#: the fast set of ``scenes``: name -> (built-in scene, overrides)
+SCENES = {
+    "dambreak_original": ("dambreak", ["resolution.l0=0.02", "time.end=0.3", "snapshots=[0.2]"]),
+    "dambreak_subflow": (
+        "dambreak",
+        ["resolution.l0=0.02", "time.end=0.3", "method=subflow", "snapshots=[0.2]"],
+    ),
+    "sloshing_original": ("sloshing_T1.3", ["resolution.l0=0.02", "time.end=2.0"]),
+    "sloshing_subflow": ("sloshing_T1.3", ["resolution.l0=0.02", "time.end=2.0", "method=subflow"]),
+    "sloshing_subflow_velocity": (
+        "sloshing_T1.3",
+        [
+            "resolution.l0=0.02",
+            "time.end=1.0",
+            "method=subflow",
+            "subflow.relaxation_time=0.05",
+            "subflow.relaxation=velocity",
+        ],
+    ),
+    "sloshing_subflow_momentum": (
+        "sloshing_T1.3",
+        [
+            "resolution.l0=0.02",
+            "time.end=1.0",
+            "method=subflow",
+            "subflow.relaxation_time=0.05",
+            "subflow.relaxation=momentum",
+        ],
+    ),
+    "sloshing_subflow_smoothed": (
+        "sloshing_T1.3",
+        [
+            "resolution.l0=0.02",
+            "time.end=1.0",
+            "method=subflow",
+            "subflow.relaxation_time=0.05",
+            "subflow.relaxation=smoothed",
+            "subflow.resync_interval=50",
+        ],
+    ),
+    "hydrostatic_original": ("hydrostatic", ["resolution.l0=0.03", "time.end=0.5"]),
+    "hydrostatic_subflow": (
+        "hydrostatic",
+        ["resolution.l0=0.03", "time.end=0.5", "method=subflow"],
+    ),
+    "lobovsky_subflow": (
+        "dambreak_lobovsky",
+        ["resolution.l0=0.03", "time.end=0.4", "method=subflow"],
+    ),
+}
+
+
+def _solvers():
+    """The pressure solvers the scene schema allows, each run on a short dam break."""
+    from solver.scene import SCENE_SCHEMA
+
+    methods = SCENE_SCHEMA["properties"]["pressure_solver"]["properties"]["method"]["enum"]
+    return {
+        f"dambreak_{method}": (
+            "dambreak",
+            ["resolution.l0=0.025", "time.end=0.15", f"pressure_solver.method={method}"],
+        )
+        for method in methods
+    }
+
+
+def _equal(a, b):
+    if a.dtype.kind in "fc" and b.dtype.kind in "fc":
+        return a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
+    return a.shape == b.shape and np.array_equal(a, b)
+
+
+def _attrs_differ(a, b):
+    keys = {k for k in set(a) | set(b) if not _ignored(k)}
+    return sorted(k for k in keys if str(a.get(k)) != str(b.get(k)))
+
+
+def compare_files(before, after):
+    """Names of the variables, coordinates and attributes that differ between two files."""
+    problems = []
+    with xr.open_dataset(before) as x, xr.open_dataset(after) as y:
+        names = set(x.variables) | set(y.variables)
+        for name in sorted(names):
+            if name not in x.variables or name not in y.variables:
+                problems.append(f"{name}: only in {'after' if name in y.variables else 'before'}")
+                continue
+            if not _equal(x[name].values, y[name].values):
+                problems.append(f"{name}: values differ")
+            bad = _attrs_differ(x[name].attrs, y[name].attrs)
+            if bad:
+                problems.append(f"{name}: attributes {bad} differ")
+        bad = _attrs_differ(x.attrs, y.attrs)
+        if bad:
+            problems.append(f"attributes {bad} differ")
+    return problems
+
+
+def compare(before_dir, after_dir):
+    before_dir, after_dir = Path(before_dir), Path(after_dir)
+    before = {p.relative_to(before_dir) for p in before_dir.rglob("*.nc")}
+    after = {p.relative_to(after_dir) for p in after_dir.rglob("*.nc")}
+    failed = 0
+    for rel in sorted(before ^ after):
+        print(f"MISSING {rel} ({'after' if rel in before else 'before'} lacks it)")
+        failed += 1
+    for rel in sorted(before & after):
+        problems = compare_files(before_dir / rel, after_dir / rel)
+        if problems:
+            failed += 1
+            print(f"DIFFERS {rel}: " + "; ".join(problems))
+    print(f"{len(before & after)} files compared, {failed} differ or are missing")
+    return 1 if failed else 0
+
+
+def scenes(out_dir):
+    import solver
+    from solver.output import write_netcdf
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for name, (scene, overrides) in (SCENES | _solvers()).items():
+        ds = solver.run(solver.load_scene(scene, overrides))
+        write_netcdf(ds, out_dir / f"{name}.nc")
+        print(f"{name}: {ds.attrs.get('status')}", flush=True)
+    return 0
+
+
+def study(rev_before, rev_after, work_dir):
+    work_dir = Path(work_dir).resolve()
+    repo = Path(__file__).resolve().parents[2]
+    for label, rev in (("before", rev_before), ("after", rev_after)):
+        tree = work_dir / label
+        if not tree.exists():
+            subprocess.run(
+                ["git", "-C", str(repo), "worktree", "add", "--detach", str(tree), rev], check=True
+            )
+        env = os.environ | {"PYTHONPATH": str(tree)}
+        subprocess.run(
+            ["snakemake", "-j2", "--config", "study=quick"], cwd=tree, env=env, check=True
+        )
+    return compare(work_dir / "before" / "results", work_dir / "after" / "results")
+
+
+if __name__ == "__main__":
+    command, *args = sys.argv[1:] or ["help"]
+    commands = {"compare": compare, "scenes": scenes, "study": study}
+    if command not in commands:
+        print(__doc__)
+        sys.exit(2)
+    sys.exit(commands[command](*args))
