@@ -21,6 +21,7 @@ compares their ``results/`` trees.
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -42,13 +43,20 @@ SCENES = {
         "dambreak",
         ["resolution.l0=0.02", "time.end=0.3", "method=subflow", "snapshots=[0.2]"],
     ),
-    "sloshing_original": ("sloshing_T1.3", ["resolution.l0=0.02", "time.end=2.0"]),
-    "sloshing_subflow": ("sloshing_T1.3", ["resolution.l0=0.02", "time.end=2.0", "method=subflow"]),
+    "sloshing_original": (
+        "sloshing_T1.3",
+        ["resolution.l0=0.015", "time.end=1.5", "snapshots=[1.0]"],
+    ),
+    "sloshing_subflow": (
+        "sloshing_T1.3",
+        ["resolution.l0=0.015", "time.end=1.5", "snapshots=[1.0]", "method=subflow"],
+    ),
     "sloshing_subflow_velocity": (
         "sloshing_T1.3",
         [
-            "resolution.l0=0.02",
+            "resolution.l0=0.015",
             "time.end=1.0",
+            "snapshots=[]",
             "method=subflow",
             "subflow.relaxation_time=0.05",
             "subflow.relaxation=velocity",
@@ -57,8 +65,9 @@ SCENES = {
     "sloshing_subflow_momentum": (
         "sloshing_T1.3",
         [
-            "resolution.l0=0.02",
+            "resolution.l0=0.015",
             "time.end=1.0",
+            "snapshots=[]",
             "method=subflow",
             "subflow.relaxation_time=0.05",
             "subflow.relaxation=momentum",
@@ -67,8 +76,9 @@ SCENES = {
     "sloshing_subflow_smoothed": (
         "sloshing_T1.3",
         [
-            "resolution.l0=0.02",
+            "resolution.l0=0.015",
             "time.end=1.0",
+            "snapshots=[]",
             "method=subflow",
             "subflow.relaxation_time=0.05",
             "subflow.relaxation=smoothed",
@@ -95,7 +105,12 @@ def _solvers():
     return {
         f"dambreak_{method}": (
             "dambreak",
-            ["resolution.l0=0.025", "time.end=0.15", f"pressure_solver.method={method}"],
+            [
+                "resolution.l0=0.025",
+                "time.end=0.15",
+                "snapshots=[]",
+                f"pressure_solver.method={method}",
+            ],
         )
         for method in methods
     }
@@ -155,7 +170,25 @@ def scenes(out_dir):
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    for name, (scene, overrides) in (SCENES | _solvers()).items():
+    # a table motion: the first second of a 20 mm sway at T = 1.3 s, as a CSV
+    t = np.linspace(0.0, 1.0, 201)
+    # at a fixed path: the path is part of the scene, so of every file's scene_json
+    table = Path(tempfile.gettempdir()) / "bit_for_bit_table_motion.csv"
+    x = 0.02 * np.sin(2.0 * np.pi * t / 1.3) * np.minimum(t, 1.0)
+    rows = "".join(f"{a:.17g},{b:.17g}\n" for a, b in zip(t, x, strict=True))
+    table.write_text("t,x\n" + rows)
+    table_scene = (
+        "sloshing_T1.3",
+        [
+            "resolution.l0=0.015",
+            "time.end=1.0",
+            "snapshots=[]",
+            "motion={kind: table, file: " + str(table) + "}",
+        ],
+    )
+    for name, (scene, overrides) in (SCENES | _solvers() | {"table_motion": table_scene}).items():
+        if (out_dir / f"{name}.nc").exists():  # done by an earlier, interrupted call
+            continue
         ds = solver.run(solver.load_scene(scene, overrides))
         write_netcdf(ds, out_dir / f"{name}.nc")
         print(f"{name}: {ds.attrs.get('status')}", flush=True)
