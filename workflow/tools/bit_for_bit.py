@@ -97,6 +97,12 @@ SCENES = {
 }
 
 
+#: solvers left out of ``scenes``: not bit-reproducible between two runs of one revision
+#: (amg_cg: the kinetic energy of the 25 mm dam break to 0.15 s differed by 1e-11 J/m, the
+#: probe pressures not, from pyamg's set-up)
+IRREPRODUCIBLE_SOLVERS = {"amg_cg"}
+
+
 def _solvers():
     """The pressure solvers the scene schema allows, each run on a short dam break."""
     from solver.scene import SCENE_SCHEMA
@@ -113,6 +119,7 @@ def _solvers():
             ],
         )
         for method in methods
+        if method not in IRREPRODUCIBLE_SOLVERS
     }
 
 
