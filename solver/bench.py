@@ -174,9 +174,9 @@ def _steps_from(state, name, steps):
     from solver import output, pressure
 
     sim = pickle.loads(state)
-    sim.poisson = pressure.make_solver(name, len(sim.kind))
+    sim.method.poisson = pressure.make_solver(name, len(sim.kind))
     totals = {"setup": 0.0}
-    _timed_setup(sim.poisson, totals)
+    _timed_setup(sim.method.poisson, totals)
     timers = dict.fromkeys(output.TIMERS, 0.0)
     t, vmax = sim.loop.t, sim.loop.vmax
     iterations, residuals = [], []
@@ -271,34 +271,40 @@ def _same_state_changes(spec, tolerances):
     timers = dict.fromkeys(output.TIMERS, 0.0)
     t, vmax = 0.0, 0.0
     # row 0: the method's pressure (row 1: the sub-flow run's MPS pressure, not compared)
-    reference = np.zeros((2 if sim.subflow else 1, len(sim.probe_x)))
+    reference = np.zeros((len(sim.method.fields), len(sim.probe_x)))
     trial = np.zeros_like(reference)
     column = list(sim.scene["probes"]).index(spec["probe"])
     changes = {tol: [] for tol in tolerances}
     iterations = {tol: [] for tol in tolerances}
     peak = 0.0
     # the system the step solved last: its solution, its right-hand side and its clipping
-    field, rhs_name = ("pressure_ale", "rhs_ale") if sim.subflow else ("pressure", "rhs")
-    clip = sim.scene["subflow" if sim.subflow else "mps"]["clip_negative_pressure"]
+    subflow = sim.scene["method"] == "subflow"
+    owner, field, rhs_name = (
+        (sim.method, "pressure_ale", "rhs_ale") if subflow else (sim, "pressure", "rhs")
+    )
+    clip = sim.scene["subflow" if subflow else "mps"]["clip_negative_pressure"]
     while t < spec["end"]:
-        previous = getattr(sim, field).copy()
+        previous = getattr(owner, field).copy()
         rebuilds = sim.rebuilds
         t, vmax, _, _ = _advance(sim, t, vmax, timers)
         if t < spec["window_start"] or sim.rebuilds != rebuilds:  # a rebuild reorders
             continue
         sim.probe_values(reference)
         peak = max(peak, abs(float(reference[0, column])))
-        solved = getattr(sim, field)
+        solved = getattr(owner, field)
         for tol in tolerances:
             x = previous.copy()
-            it, _ = sim.poisson.solve(
-                getattr(sim, rhs_name), x, tol, sim.scene["pressure_solver"]["max_iterations"]
+            it, _ = sim.method.poisson.solve(
+                getattr(sim.method, rhs_name),
+                x,
+                tol,
+                sim.scene["pressure_solver"]["max_iterations"],
             )
             if clip:
                 np.maximum(x, 0.0, out=x)
-            setattr(sim, field, x)
+            setattr(owner, field, x)
             sim.probe_values(trial)
-            setattr(sim, field, solved)
+            setattr(owner, field, solved)
             changes[tol].append(float(trial[0, column] - reference[0, column]))
             iterations[tol].append(it)
     out = {"peak": peak}

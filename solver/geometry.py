@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from solver.kinds import DUMMY, FLUID, WALL
+from solver.schema import boolean, integer, mapping, number
 
 
 @dataclass(frozen=True)
@@ -167,3 +168,62 @@ def tank_bounds(scene):
     margin = (tank["wall_layers"] + tank["dummy_layers"]) * l0
     top = tank["height"] + margin if tank["roof"] else 2.0 * tank["height"] + tank["length"]
     return -margin, tank["length"] + margin, -margin, top
+
+
+# -- schema pieces of the scene (solver.scene assembles them) ------------------------------
+TANK_SCHEMA = mapping(
+    "Rectangular tank, lower-left inner corner at (0, 0).",
+    {
+        "length": number("Inner length (m).", exclusiveMinimum=0),
+        "height": number("Inner height (m).", exclusiveMinimum=0),
+        "wall_layers": integer("Wall particle layers.", minimum=1, default=2),
+        "dummy_layers": integer("Dummy particle layers behind the wall.", minimum=0, default=2),
+        "roof": boolean("Closed tank with a roof wall.", True),
+        "wall_fit": boolean(
+            "Space the wall and dummy particles evenly along each wall, length / "
+            "round(length / l0) apart, so that no wall has a slot at a corner where the "
+            "length or the height is not a multiple of l0; false: on the fluid lattice, "
+            "whose far corners then have a slot up to 2 l0 wide (docs/walls.md).",
+            True,
+        ),
+    },
+    required=["length", "height"],
+)
+
+FLUID_SCHEMA = mapping(
+    "Initial fluid.",
+    {
+        "blocks": {
+            "type": "array",
+            "description": "Rectangular fluid blocks filled with particles.",
+            "minItems": 1,
+            "items": mapping(
+                "Block [x0, x1] x [y0, y1] (m).",
+                {key: number(f"{key} (m).") for key in ("x0", "y0", "x1", "y1")},
+                required=["x0", "y0", "x1", "y1"],
+            ),
+        },
+        "density": number("Density (kg/m3).", exclusiveMinimum=0, default=1000.0),
+        "viscosity": number(
+            "Kinematic viscosity (m2/s); default: water.", minimum=0, default=1.0e-6
+        ),
+        "perturbation": number(
+            "Random initial displacement of every fluid particle, uniform in [-a, a] "
+            "per coordinate, in l0 (0 = the exact lattice).  Gives independent "
+            "realizations of a chaotic run (ensembles); project choice.",
+            minimum=0,
+            maximum=0.1,
+            default=0.0,
+        ),
+        "seed": integer(
+            "Seed of the random generator of fluid.perturbation.", minimum=0, default=0
+        ),
+    },
+    required=["blocks"],
+)
+
+RESOLUTION_SCHEMA = mapping(
+    "Particle resolution.",
+    {"l0": number("Initial particle spacing l0 (m).", exclusiveMinimum=0)},
+    required=["l0"],
+)

@@ -4,6 +4,7 @@ import numba
 import numpy as np
 
 from solver.kinds import FLUID, OUT
+from solver.schema import enum, mapping, number
 
 OK = 0
 NOT_FINITE = 1
@@ -127,3 +128,25 @@ def remove_escaped(position, velocity, kind, xmin, xmax, ymin, ymax, park_x, par
             velocity[i, 1] = 0.0
             count += 1
     return count
+
+
+# -- schema piece of the scene (solver.scene assembles them) ------------------------------
+GUARDS_SCHEMA = mapping(
+    "Run-time safety limits.",
+    {
+        "max_speed": number(
+            "Abort above this particle speed (m/s); null = automatic.",
+            nullable=True,
+            exclusiveMinimum=0,
+            default=None,
+        ),
+        "left_tank": enum(
+            "A fluid particle beyond the outer edge of the wall layers: stop the run "
+            "(status unstable), or remove it from the run and go on (counted per "
+            "sample in removed_particles, with a warning).",
+            ["stop", "remove"],
+            "stop",
+        ),
+    },
+    default={},
+)

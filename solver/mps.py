@@ -33,15 +33,15 @@ def explicit_step(
     re_laplacian,
     laplacian_coef,
     viscosity,
-    gx,
-    gy,
+    body_force,
     dt,
     accel,
 ):
     """Eq. (4) in place: viscosity by eq. (3) (walls at rest in the tank frame) plus body force.
 
-    ``laplacian_coef = 2d / (lambda n0)``; ``(gx, gy)`` is the body force per unit mass (gravity
-    plus, in a moving tank, the inertial force of the tank-fixed frame).  The viscous term reads the
+    ``laplacian_coef = 2d / (lambda n0)``; ``body_force[i]`` is the body force per unit mass on
+    particle i (gravity plus, in a moving tank, the inertial forces of the tank-fixed frame,
+    :meth:`solver.motion.base.Motion.body_force`).  The viscous term reads the
     velocities of step n, so it is computed for all particles (into the (N, 2) scratch ``accel``)
     before any is updated.
     """
@@ -71,8 +71,8 @@ def explicit_step(
     for i in prange(n):
         if kind[i] != FLUID:
             continue
-        velocity[i, 0] += dt * (gx + accel[i, 0])
-        velocity[i, 1] += dt * (gy + accel[i, 1])
+        velocity[i, 0] += dt * (body_force[i, 0] + accel[i, 0])
+        velocity[i, 1] += dt * (body_force[i, 1] + accel[i, 1])
         position[i, 0] += dt * velocity[i, 0]
         position[i, 1] += dt * velocity[i, 1]
 

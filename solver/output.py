@@ -14,22 +14,13 @@ import solver
 
 TIMERS = ("neighbours", "explicit", "pressure_assembly", "pressure_solve", "subflow", "output")
 
-#: (units, long_name) of every time series variable
+#: (units, long_name) of the time series variables of every run; a method adds its own
+#: (:attr:`solver.methods.base.Method.variables`)
 VARIABLES = {
     "pressure": ("Pa", "wall pressure at the probe (the method's pressure)"),
-    "pressure_mps": ("Pa", "wall pressure at the probe from the MPS pressure of eq. (6)"),
     "water_level": ("m", "free-surface height above the floor at the gauge"),
     "surge_front": ("m", "dam-break surge front position from the back wall"),
     "dt": ("s", "time step of the last step before the sample"),
-    "subflow_iterations": (
-        "1",
-        "mean sub-flow pressure-solver iterations per step since the last sample",
-    ),
-    "subflow_velocity_deviation": ("m s-1", "rms of |u_ALE - u| over the fluid particles"),
-    "subflow_resets": (
-        "1",
-        "particles whose u_ALE was reset to u (subflow.reset_deviation) since the last sample",
-    ),
     "pressure_iterations": ("1", "mean pressure-solver iterations per step since the last sample"),
     "kinetic_energy": ("J m-1", "fluid kinetic energy per unit depth in the tank frame"),
     "potential_energy": ("J m-1", "fluid potential energy per unit depth above the floor"),
@@ -62,27 +53,19 @@ VARIABLES = {
         "horizontal force of the fluid on the end wall per unit breadth, along the wall's "
         "outward normal (the method's wall pressure integrated over the wall)",
     ),
-    "wall_force_mps": (
-        "N m-1",
-        "horizontal force of the fluid on the end wall per unit breadth from the MPS pressure",
-    ),
     "fluid_momentum": ("kg s-1", "horizontal fluid momentum per unit breadth in the tank frame"),
-    "subflow_momentum": (
-        "kg s-1",
-        "horizontal momentum of the sub-flow velocity u_ALE per unit breadth in the tank frame",
-    ),
 }
 
 #: the end walls of ``outputs.wall_forces``: name and which x of the tank (0 or its length)
 WALLS = ("left", "right")
 
+#: the snapshot fields of every run; a method adds its own (``snapshot_variables``)
 SNAPSHOT_VARIABLES = {
     "particle_x": ("m", "particle x position in the tank frame"),
     "particle_y": ("m", "particle y position in the tank frame"),
     "particle_u": ("m s-1", "particle x velocity in the tank frame"),
     "particle_v": ("m s-1", "particle y velocity in the tank frame"),
     "particle_pressure": ("Pa", "particle pressure (the method's pressure)"),
-    "particle_pressure_mps": ("Pa", "particle pressure from the MPS pressure of eq. (6)"),
 }
 
 
@@ -105,7 +88,10 @@ def git_revision():
 class Recorder:
     """Preallocated buffers for the output samples and snapshots of one run."""
 
-    def __init__(self, scene, n_fluid, subflow=False):
+    def __init__(self, scene, n_fluid, method):
+        """Buffers for a run of ``scene`` with ``n_fluid`` fluid particles by ``method`` (a
+        :class:`solver.methods.base.Method` class or object: its pressure fields, variables and
+        diagnostics)."""
         self.scene = scene
         t = scene["time"]
         self.n_samples = int(np.floor(t["end"] / t["output_interval"] + 1e-9)) + 1
@@ -116,17 +102,20 @@ class Recorder:
         self.gauge_names = list(scene["gauges"])
         self.gauge_x = np.array([g["x"] for g in scene["gauges"].values()], float)
         ns, npr, ng = self.n_samples, len(self.probe_names), len(self.gauge_names)
-        self.pressure = np.full((ns, npr), np.nan)
-        self.pressure_mps = np.full((ns, npr), np.nan) if subflow else None
+        self.fields = method.fields
+        self.variables = {**VARIABLES, **method.variables}
+        self.snapshot_variables = {**SNAPSHOT_VARIABLES, **method.snapshot_variables}
+        # one series per pressure field of the method, the method's own first
+        self.probe_series = {f.probe_variable: np.full((ns, npr), np.nan) for f in self.fields}
         self.water_level = np.full((ns, ng), np.nan)
         self.surge_front = np.full(ns, np.nan) if scene["outputs"]["surge_front"] else None
         self.wall_x = (
             np.array([0.0, scene["tank"]["length"]]) if scene["outputs"]["wall_forces"] else None
         )
-        # per sample: row 0 the method's pressure, row 1 (sub-flow) the MPS pressure; columns
-        # the force on each wall, then the fluid momentum
+        # per sample: one row per pressure field; columns the force on each wall, then the
+        # momentum of the velocity field that pressure acts on
         self.forces = (
-            np.full((2 if subflow else 1, ns, len(WALLS) + 1), np.nan)
+            np.full((len(self.fields), ns, len(WALLS) + 1), np.nan)
             if self.wall_x is not None
             else None
         )
@@ -140,11 +129,9 @@ class Recorder:
                 "max_speed",
                 "free_surface_particles",
                 "wall_penetration",
+                *method.diagnostics,
             )
         }
-        if subflow:
-            for name in ("subflow_iterations", "subflow_velocity_deviation", "subflow_resets"):
-                self.diagnostics[name] = np.full(ns, np.nan)
         self.speed_limited = np.zeros(ns, np.int64)
         self.wall_corrected = np.zeros(ns, np.int64)
         self.removed = np.zeros(ns, np.int64)
@@ -153,19 +140,17 @@ class Recorder:
         self.snapshot_times = np.array(sorted(scene["snapshots"]), float)
         nsnap = len(self.snapshot_times)
         self.snapshot_taken_at = np.full(nsnap, np.nan)
-        self.snapshots = {
-            name: np.full((nsnap, n_fluid), np.nan)
-            for name in SNAPSHOT_VARIABLES
-            if subflow or name != "particle_pressure_mps"
-        }
+        snapshot_names = ["particle_" + name for name in ("x", "y", "u", "v")]
+        snapshot_names += ["particle_" + f.snapshot_variable for f in self.fields]
+        self.snapshots = {name: np.full((nsnap, n_fluid), np.nan) for name in snapshot_names}
         self.attrs = {}
         self.motion = None
 
     def record_probes(self, k, values):
-        """Probe pressures of sample ``k``: row 0 the method's, row 1 (sub-flow) the MPS one."""
-        self.pressure[k] = values[0]
-        if self.pressure_mps is not None:
-            self.pressure_mps[k] = values[1]
+        """Probe pressures of sample ``k``: ``values[row]`` of the method's pressure field
+        ``row`` (row 0 the method's own)."""
+        for row, series in enumerate(self.probe_series.values()):
+            series[k] = values[row]
 
     def record_forces(self, k, values):
         """Wall forces and momentum of sample ``k``: ``values[row] = (F_left, F_right, P_x)``."""
@@ -221,8 +206,9 @@ class Recorder:
             "probe_y": ("probe", self.probe_y, {"units": "m", "long_name": "probe y position"}),
             "gauge_x": ("gauge", self.gauge_x, {"units": "m", "long_name": "gauge x position"}),
         }
+        own, *others = self.probe_series.items()
         data = {
-            "pressure": (("time", "probe"), self.pressure[:k]),
+            own[0]: (("time", "probe"), own[1][:k]),
             "water_level": (("time", "gauge"), self.water_level[:k]),
             "fluid_particles": ("time", self.n_fluid - self.removed[:k]),
             "removed_particles": ("time", self.removed[:k]),
@@ -230,8 +216,8 @@ class Recorder:
             "wall_corrected_particles": ("time", self.wall_corrected[:k]),
             "steps": ("time", self.steps[:k]),
         }
-        if self.pressure_mps is not None:
-            data["pressure_mps"] = (("time", "probe"), self.pressure_mps[:k])
+        for name, series in others:
+            data[name] = (("time", "probe"), series[:k])
         if self.surge_front is not None:
             data["surge_front"] = ("time", self.surge_front[:k])
         if self.motion is not None and self.motion.kind != "none":
@@ -240,12 +226,10 @@ class Recorder:
         if self.forces is not None:
             coords["wall"] = ("wall", np.array(WALLS, dtype=object), {"long_name": "end wall"})
             coords["wall_x"] = ("wall", self.wall_x, {"units": "m", "long_name": "wall x position"})
-            data["wall_force"] = (("time", "wall"), self.forces[0, :k, : len(WALLS)])
-            if self.forces.shape[0] > 1:
-                data["wall_force_mps"] = (("time", "wall"), self.forces[1, :k, : len(WALLS)])
-            data["fluid_momentum"] = ("time", self.forces[-1, :k, len(WALLS)])
-            if self.forces.shape[0] > 1:
-                data["subflow_momentum"] = ("time", self.forces[0, :k, len(WALLS)])
+            for row, field in enumerate(self.fields):
+                data[field.force_variable] = (("time", "wall"), self.forces[row, :k, : len(WALLS)])
+            for row, field in enumerate(self.fields):
+                data[field.momentum_variable] = ("time", self.forces[row, :k, len(WALLS)])
         for name, values in self.diagnostics.items():
             data[name] = ("time", values[:k])
         if len(self.snapshot_times):
@@ -266,7 +250,7 @@ class Recorder:
             {name: (dims, values) for name, (dims, values) in data.items()}, coords=coords
         )
         for name in ds.data_vars:
-            units, long_name = {**VARIABLES, **SNAPSHOT_VARIABLES}[name]
+            units, long_name = {**self.variables, **self.snapshot_variables}[name]
             ds[name].attrs.update(units=units, long_name=long_name)
         ds.attrs.update(self.attrs)
         return ds

@@ -8,6 +8,7 @@ import numba
 import numpy as np
 
 from solver.kinds import DUMMY, FLUID
+from solver.schema import boolean, mapping, named_mapping, number, point
 
 
 @numba.njit(cache=True)
@@ -161,3 +162,51 @@ def energies(position, velocity, kind, mass, gravity):
             kinetic += 0.5 * mass * (velocity[i, 0] ** 2 + velocity[i, 1] ** 2)
             potential += mass * gravity * position[i, 1]
     return kinetic, potential
+
+
+# -- schema pieces of the scene (solver.scene assembles them) ------------------------------
+PROBES_SCHEMA = named_mapping(
+    "Pressure probes: name -> point (m).", point("Probe position (m).", "x", "y")
+)
+
+GAUGES_SCHEMA = named_mapping(
+    "Free-surface elevation gauges: name -> x (m).", point("Gauge position (m).", "x")
+)
+
+OUTPUTS_SCHEMA = mapping(
+    "Optional outputs.",
+    {
+        "surge_front": boolean("Record the surge-front position.", False),
+        "wall_forces": boolean(
+            "Record the horizontal force of the fluid on the two end walls (the "
+            "method's wall pressure integrated over each wall, per unit breadth), the "
+            "fluid's momentum and, for a moving tank, its acceleration: the wall "
+            "force balance of solver.analysis.forces.",
+            False,
+        ),
+    },
+    default={},
+)
+
+DIAGNOSTICS_SCHEMA = mapping(
+    "Post-processing parameters.",
+    {
+        "probe_radius": number(
+            "Pressure probe averaging radius (in l0); project default.",
+            exclusiveMinimum=0,
+            default=2.1,
+        ),
+        "gauge_halfwidth": number(
+            "Half-width of the gauge column (in l0); project default.",
+            exclusiveMinimum=0,
+            default=1.0,
+        ),
+        "gap": number(
+            "A gap larger than this (in l0) separates a detached droplet from the "
+            "connected fluid; project default.",
+            exclusiveMinimum=0,
+            default=2.0,
+        ),
+    },
+    default={},
+)

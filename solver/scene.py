@@ -17,7 +17,13 @@ from typing import Any
 
 import yaml
 
-from solver.schema import ConfigError, validate
+from solver.geometry import FLUID_SCHEMA, RESOLUTION_SCHEMA, TANK_SCHEMA
+from solver.guards import GUARDS_SCHEMA
+from solver.methods import METHODS
+from solver.motion import MOTIONS, motion_schema, read_table
+from solver.probes import DIAGNOSTICS_SCHEMA, GAUGES_SCHEMA, OUTPUTS_SCHEMA, PROBES_SCHEMA
+from solver.schema import ConfigError, enum, integer, mapping, number, validate
+from solver.walls import WALLS_SCHEMA
 
 __all__ = [
     "SCENES_DIR",
@@ -36,199 +42,49 @@ WHAT = "scene"
 MIN_PARTICLES_ACROSS = 4
 _TOL = 1e-9
 
-KO1996 = "Koshizuka & Oka (1996, Nucl. Sci. Eng. 123)"
-MPS_BOOK = (
-    "the Koshizuka-lab MPS sample code (Koshizuka, Shibata, Kondo, Matsunaga, "
-    "'Moving Particle Semi-implicit Method', Academic Press 2018)"
-)
-NAME_PATTERN = "^[A-Za-z][A-Za-z0-9_]*$"
+
+def _method_sections() -> dict[str, dict]:
+    """Every registered method's scene sections (each method's own schema pieces)."""
+    sections: dict[str, dict] = {}
+    for cls in METHODS.values():
+        sections.update(cls.schema_pieces)
+    return sections
 
 
-# --------------------------------------------------------------------------------------
-# schema building blocks
-
-
-def _number(description: str, *, nullable: bool = False, **rules: Any) -> dict:
-    """Number property; `rules` are JSON-Schema keywords (`default`, `exclusiveMinimum`...)."""
-    kind = ["number", "null"] if nullable else "number"
-    return {"type": kind, "description": description} | rules
-
-
-def _integer(description: str, **rules: Any) -> dict:
-    return {"type": "integer", "description": description} | rules
-
-
-def _boolean(description: str, default: bool) -> dict:
-    return {"type": "boolean", "description": description, "default": default}
-
-
-def _enum(description: str, values: list[str], default: str) -> dict:
-    return {"type": "string", "enum": values, "description": description, "default": default}
-
-
-def _object(description: str, properties: dict, required: Iterable[str] = (), **rules: Any) -> dict:
-    """Closed mapping: only the listed keys are allowed."""
-    schema = {
-        "type": "object",
-        "description": description,
-        "properties": properties,
-        "additionalProperties": False,
-    }
-    if required:
-        schema["required"] = list(required)
-    return schema | rules
-
-
-def _named_mapping(description: str, value_schema: dict) -> dict:
-    """Mapping from a user-chosen name (letter, then letters/digits/_) to `value_schema`."""
-    return {
-        "type": "object",
-        "description": description,
-        "propertyNames": {"type": "string", "pattern": NAME_PATTERN},
-        "additionalProperties": value_schema,
-        "default": {},
-    }
-
-
-def _point(description: str, *axes: str) -> dict:
-    coords = {axis: _number(f"{axis} coordinate (m)") for axis in axes}
-    return _object(description, coords, required=axes)
-
-
-# Tank motion: one entry per kind, {parameter: schema}. A new kind (e.g. "sway" with
-# amplitude, period, ramp_periods, or "table" with file) only needs an entry here; the
-# parameters of the other kinds are rejected for it and its defaults are filled per kind.
-MOTION_KINDS: dict[str, dict[str, dict]] = {
-    "none": {},
-    "sway": {
-        "amplitude": _number("Sway amplitude (m).", exclusiveMinimum=0),
-        "period": _number("Forcing period (s).", exclusiveMinimum=0),
-        "ramp_periods": _number(
-            "Periods over which the amplitude ramps up smoothly (quintic smoothstep); "
-            "project default.",
-            minimum=0,
-            default=3.0,
-        ),
-    },
-    "table": {
-        "file": {
-            "type": "string",
-            "minLength": 1,
-            "description": "CSV with header t,x (s, m); a relative path is taken from the "
-            "scene file's folder.",
-        },
-    },
-}
-MOTION_REQUIRED: dict[str, list[str]] = {"sway": ["amplitude", "period"], "table": ["file"]}
-
-
-def _motion_schema() -> dict:
-    properties: dict[str, dict] = {
-        "kind": _enum("Prescribed tank motion.", list(MOTION_KINDS), "none"),
-    }
-    branches = []
-    for kind, parameters in MOTION_KINDS.items():
-        properties.update(
-            {key: {"description": sub.get("description", "")} for key, sub in parameters.items()}
-        )
-        if parameters or MOTION_REQUIRED.get(kind):
-            then: dict[str, Any] = {"properties": parameters}
-            if MOTION_REQUIRED.get(kind):
-                then["required"] = MOTION_REQUIRED[kind]
-            branches.append({"if": {"properties": {"kind": {"const": kind}}}, "then": then})
-    schema = _object("Tank motion.", properties, default={})
-    if branches:
-        schema["allOf"] = branches
-    return schema
-
-
-SCENE_SCHEMA: dict[str, Any] = _object(
+SCENE_SCHEMA: dict[str, Any] = mapping(
     "2D MPS sloshing scene.",
     {
         "name": {"type": "string", "description": "Scene name."},
         "description": {"type": "string", "description": "Free text."},
-        "method": _enum(
-            "Pressure method: original MPS or sub-flow pressure.",
-            ["original", "subflow"],
+        "method": enum(
+            "Pressure method: "
+            + ", ".join(f"{name} ({cls.label})" for name, cls in METHODS.items())
+            + " (solver.methods).",
+            list(METHODS),
             "original",
         ),
-        "tank": _object(
-            "Rectangular tank, lower-left inner corner at (0, 0).",
-            {
-                "length": _number("Inner length (m).", exclusiveMinimum=0),
-                "height": _number("Inner height (m).", exclusiveMinimum=0),
-                "wall_layers": _integer("Wall particle layers.", minimum=1, default=2),
-                "dummy_layers": _integer(
-                    "Dummy particle layers behind the wall.", minimum=0, default=2
-                ),
-                "roof": _boolean("Closed tank with a roof wall.", True),
-                "wall_fit": _boolean(
-                    "Space the wall and dummy particles evenly along each wall, length / "
-                    "round(length / l0) apart, so that no wall has a slot at a corner where the "
-                    "length or the height is not a multiple of l0; false: on the fluid lattice, "
-                    "whose far corners then have a slot up to 2 l0 wide (docs/walls.md).",
-                    True,
-                ),
-            },
-            required=["length", "height"],
-        ),
-        "fluid": _object(
-            "Initial fluid.",
-            {
-                "blocks": {
-                    "type": "array",
-                    "description": "Rectangular fluid blocks filled with particles.",
-                    "minItems": 1,
-                    "items": _object(
-                        "Block [x0, x1] x [y0, y1] (m).",
-                        {key: _number(f"{key} (m).") for key in ("x0", "y0", "x1", "y1")},
-                        required=["x0", "y0", "x1", "y1"],
-                    ),
-                },
-                "density": _number("Density (kg/m3).", exclusiveMinimum=0, default=1000.0),
-                "viscosity": _number(
-                    "Kinematic viscosity (m2/s); default: water.", minimum=0, default=1.0e-6
-                ),
-                "perturbation": _number(
-                    "Random initial displacement of every fluid particle, uniform in [-a, a] "
-                    "per coordinate, in l0 (0 = the exact lattice).  Gives independent "
-                    "realizations of a chaotic run (ensembles); project choice.",
-                    minimum=0,
-                    maximum=0.1,
-                    default=0.0,
-                ),
-                "seed": _integer(
-                    "Seed of the random generator of fluid.perturbation.", minimum=0, default=0
-                ),
-            },
-            required=["blocks"],
-        ),
-        "gravity": _number(
-            "Gravitational acceleration, downwards (m/s2).", minimum=0, default=9.81
-        ),
-        "resolution": _object(
-            "Particle resolution.",
-            {"l0": _number("Initial particle spacing l0 (m).", exclusiveMinimum=0)},
-            required=["l0"],
-        ),
-        "time": _object(
+        "tank": TANK_SCHEMA,
+        "fluid": FLUID_SCHEMA,
+        "gravity": number("Gravitational acceleration, downwards (m/s2).", minimum=0, default=9.81),
+        "resolution": RESOLUTION_SCHEMA,
+        "time": mapping(
             "Time stepping.",
             {
-                "end": _number("End time (s).", exclusiveMinimum=0),
-                "output_interval": _number("Output interval (s).", exclusiveMinimum=0),
-                "cfl": _number(
+                "end": number("End time (s).", exclusiveMinimum=0),
+                "output_interval": number("Output interval (s).", exclusiveMinimum=0),
+                "cfl": number(
                     "Courant number for the time step; project default.",
                     exclusiveMinimum=0,
                     maximum=1,
                     default=0.2,
                 ),
-                "dt_max": _number(
+                "dt_max": number(
                     "Largest time step (s); null = automatic.",
                     nullable=True,
                     exclusiveMinimum=0,
                     default=None,
                 ),
-                "dt_min": _number(
+                "dt_min": number(
                     "Smallest time step (s); null = automatic.",
                     nullable=True,
                     exclusiveMinimum=0,
@@ -237,273 +93,22 @@ SCENE_SCHEMA: dict[str, Any] = _object(
             },
             required=["end", "output_interval"],
         ),
-        "probes": _named_mapping(
-            "Pressure probes: name -> point (m).", _point("Probe position (m).", "x", "y")
-        ),
-        "gauges": _named_mapping(
-            "Free-surface elevation gauges: name -> x (m).", _point("Gauge position (m).", "x")
-        ),
+        "probes": PROBES_SCHEMA,
+        "gauges": GAUGES_SCHEMA,
         "snapshots": {
             "type": "array",
             "description": "Times of particle snapshots (s).",
-            "items": _number("Snapshot time (s).", minimum=0),
+            "items": number("Snapshot time (s).", minimum=0),
             "default": [],
         },
-        "outputs": _object(
-            "Optional outputs.",
-            {
-                "surge_front": _boolean("Record the surge-front position.", False),
-                "wall_forces": _boolean(
-                    "Record the horizontal force of the fluid on the two end walls (the "
-                    "method's wall pressure integrated over each wall, per unit breadth), the "
-                    "fluid's momentum and, for a moving tank, its acceleration: the wall "
-                    "force balance of solver.analysis.forces.",
-                    False,
-                ),
-            },
-            default={},
-        ),
-        "motion": _motion_schema(),
-        "mps": _object(
-            "MPS model parameters.",
-            {
-                "re_number_density": _number(
-                    f"Radius for number density (in l0); {KO1996}.",
-                    exclusiveMinimum=0,
-                    default=2.1,
-                ),
-                "re_gradient": _number(
-                    f"Radius for the gradient (in l0); {KO1996}.",
-                    exclusiveMinimum=0,
-                    default=2.1,
-                ),
-                "re_laplacian": _number(
-                    f"Radius for the Laplacian (in l0); {KO1996}.",
-                    exclusiveMinimum=0,
-                    default=4.0,
-                ),
-                "surface_beta": _number(
-                    f"Free surface if n < beta * n0; {KO1996}.",
-                    exclusiveMinimum=0,
-                    exclusiveMaximum=1,
-                    default=0.97,
-                ),
-                "relaxation": _number(
-                    f"Relaxation of the pressure source term; {MPS_BOOK}.",
-                    exclusiveMinimum=0,
-                    maximum=1,
-                    default=0.2,
-                ),
-                "compressibility": _number(
-                    f"Artificial compressibility (1/Pa); {MPS_BOOK}.",
-                    minimum=0,
-                    default=0.45e-9,
-                ),
-                "gradient_normalisation": _enum(
-                    f"Gradient denominator: n0 ({KO1996}) or local, the sum of weights "
-                    "in Sueyoshi et al.'s eq. (1).",
-                    ["n0", "local"],
-                    "n0",
-                ),
-                "gradient_minimum_pressure": _boolean(
-                    f"Replace phi_i in eq. (1) by the neighbourhood minimum pressure, so that "
-                    f"every pair repels ({KO1996}); false uses phi_i as printed.",
-                    True,
-                ),
-                "clip_negative_pressure": _boolean(
-                    f"Set negative pressure to zero; {KO1996}, {MPS_BOOK}.", True
-                ),
-                "neighbour_skin": _number(
-                    "Neighbour-list skin (in l0); project default.", minimum=0, default=0.5
-                ),
-            },
-            default={},
-        ),
-        "subflow": _object(
-            "The sub-flow field of the present method (method: subflow; eqs. 8-11).",
-            {
-                "node_velocity": _enum(
-                    "Particle (node) velocity in the convection term of eq. (8): new = u^{n+1}, "
-                    "the velocity with which the nodes travel over the step (eq. 7); old = u^n. "
-                    "Project choice, see solver.subflow.",
-                    ["new", "old"],
-                    "new",
-                ),
-                "normalisation": _enum(
-                    "Denominator of the divergence eq. (9) and the gradient of eq. (11): n0, as "
-                    "in the Laplacian of eq. (10), or local, the sum of weights printed in "
-                    "eqs. (1) and (9). Chosen by measurement, see solver.subflow.",
-                    ["n0", "local"],
-                    "n0",
-                ),
-                "gradient_minimum_pressure": _boolean(
-                    "Use the neighbourhood minimum pressure as the reference of eq. (1) in "
-                    "eq. (11), as the MPS step does; false uses P_i as printed (needed by the "
-                    "corrected operators, which are exact only with P_i). Chosen by measurement, "
-                    "see solver.subflow.",
-                    False,
-                ),
-                "operators": _enum(
-                    "Divergence of eq. (9) and pressure gradient of eq. (11): mps = as printed "
-                    "(eqs. 9 and 1); corrected = the same sums with the moment-matrix correction, "
-                    "exact for linear fields on any arrangement. Chosen by measurement, see "
-                    "solver.subflow.",
-                    ["mps", "corrected"],
-                    "corrected",
-                ),
-                "convection": _boolean(
-                    "Keep the ALE convection term -((u_ALE - u) . grad) u_ALE of eq. (8).", True
-                ),
-                "surface_velocity": _enum(
-                    "u_ALE on the free-surface band after each step: extrapolate = weighted mean "
-                    "of u_ALE over the neighbours inside the fluid (the particle velocity where "
-                    "there are none); particle = the particle velocity (nodes on the surface are "
-                    "material); free = left to eqs. (8)-(11). Chosen by measurement, see "
-                    "solver.subflow.",
-                    ["extrapolate", "particle", "free"],
-                    "extrapolate",
-                ),
-                "surface_set": _enum(
-                    "Dirichlet particles (P_ALE = 0) of eq. (10): mps = those of eq. (6); "
-                    "open = those of them with no neighbour within re_gradient inside the cone "
-                    "of half-angle surface_cone around the direction where their neighbourhood "
-                    "is thinnest, so that holes in the jittering interior are not pressure "
-                    "sinks. Chosen by measurement, see solver.subflow.",
-                    ["open", "mps"],
-                    "open",
-                ),
-                "hole_density": _number(
-                    "surface_set: open takes back only particles with n* at least this times "
-                    "n0 (a hole in the bulk is nearly full; spray is not). Project choice.",
-                    exclusiveMinimum=0,
-                    maximum=1,
-                    default=0.9,
-                ),
-                "surface_cone": _number(
-                    "Half-angle (degrees) of the cone of surface_set: open. Project choice.",
-                    exclusiveMinimum=0,
-                    exclusiveMaximum=90,
-                    default=45.0,
-                ),
-                "surface_asymmetry": _number(
-                    "A fluid particle whose neighbourhood asymmetry |sum w e_ij| / sum w exceeds "
-                    "this counts as on the surface for surface_velocity (0 = full neighbourhood, "
-                    "about 0.4 at a flat surface). Chosen by measurement, see solver.subflow.",
-                    minimum=0,
-                    maximum=1,
-                    default=0.1,
-                ),
-                "reset_deviation": _number(
-                    "Set u_ALE = u on a runaway particle (reset_criterion), with this times "
-                    "the reference speed sqrt(2 g H) as the limit (0 = never). Chosen by "
-                    "measurement, see solver.subflow.",
-                    minimum=0,
-                    default=1.0,
-                ),
-                "reset_criterion": _enum(
-                    "Runaway particle: speed = |u_ALE| exceeds |u| by more than the limit (a "
-                    "sub-flow stopped at a wall is not reset); deviation = |u_ALE - u| exceeds "
-                    "the limit. Chosen by measurement, see solver.subflow.",
-                    ["speed", "deviation"],
-                    "speed",
-                ),
-                "resync_interval": _integer(
-                    "Set u_ALE = u every this many steps; 0 = never (the paper mentions no "
-                    "re-synchronisation). Project default.",
-                    minimum=0,
-                    default=0,
-                ),
-                "relaxation_time": _number(
-                    "Time scale tau (s) over which u_ALE is tied to the particle velocity: "
-                    "before eq. (8) of every step, u_ALE += min(dt / tau, 1) (u^n - u_ALE); "
-                    "0 = off, as in the paper. Without it the sub-flow drifts from the particle "
-                    "flow and P_ALE carries less than the wall load (docs/measured.md). "
-                    "Project addition; the default is the paper's until one is chosen by "
-                    "measurement.",
-                    minimum=0,
-                    default=0.0,
-                ),
-                "relaxation": _enum(
-                    "What relaxation_time relaxes: velocity = every fluid particle's u_ALE "
-                    "towards its u; momentum = only the mean of u_ALE over the fluid towards the "
-                    "mean of u (a uniform correction: the sub-flow's momentum); smoothed = "
-                    "each u_ALE towards the kernel mean of u over its neighbours. Project "
-                    "addition (docs/measured.md).",
-                    ["velocity", "momentum", "smoothed"],
-                    "velocity",
-                ),
-                "tolerance": _number(
-                    "Relative residual tolerance of the eq. (10) solve; null = "
-                    "pressure_solver.tolerance. The sub-flow never moves a particle, so its "
-                    "solve error does not grow through the particle chaos that makes the MPS "
-                    "tolerance a bit-for-bit question: the 4 mm dam break to 0.6 s at 1e-4 "
-                    "instead of 1e-8 leaves every particle and the MPS pressure bit for bit "
-                    "the same and changes P_ALE at P1 by at most 0.0046 % of its peak (1e-3: "
-                    "0.041 %, 1e-2: 0.64 %), with 6.9 instead of 15.1 iterations per step "
-                    "(incompressible; with sound_speed 10 m/s: 0.019 %, 1e-3: 2.8 %). Chosen by "
-                    "measurement.",
-                    nullable=True,
-                    exclusiveMinimum=0,
-                    exclusiveMaximum=1,
-                    default=1.0e-4,
-                ),
-                "sound_speed": _number(
-                    "Sound speed c of the sub-flow (m/s); 0 = incompressible (eq. 10 with the "
-                    "compressibility term of eq. 6). With c > 0, eq. (10) gets the term "
-                    "(P^{n+1} - P^n) / (c dt)^2 of the continuity equation with kappa = "
-                    "1 / (rho c^2), so that fluid arriving at a wall is stopped over the time "
-                    "sound takes to cross the impact region instead of within one time step. "
-                    "The default is about 3 times the fastest flow of the built-in scenes (2.3 "
-                    "to 3.8 m/s); scale it with the impact speed. Project addition, chosen by "
-                    "measurement, see solver.subflow.",
-                    minimum=0,
-                    default=10.0,
-                ),
-                "clip_negative_pressure": _boolean(
-                    "Set negative P_ALE to zero (the sub-flow moves no particle, so it needs no "
-                    "such stabilisation). Project default.",
-                    False,
-                ),
-            },
-            default={},
-        ),
-        "collision": _object(
-            "Particle collision model.",
-            {
-                "enabled": _boolean(f"Apply the collision model; {MPS_BOOK}.", True),
-                "distance": _number(
-                    f"Collision distance (in l0); {KO1996}, {MPS_BOOK}.",
-                    exclusiveMinimum=0,
-                    exclusiveMaximum=1,
-                    default=0.5,
-                ),
-                "restitution": _number(
-                    f"Coefficient of restitution; {KO1996}, {MPS_BOOK}.",
-                    minimum=0,
-                    maximum=1,
-                    default=0.2,
-                ),
-            },
-            default={},
-        ),
-        "walls": _object(
-            "Wall surface condition (solver.walls).",
-            {
-                "surface_condition": _enum(
-                    "no_penetration: a fluid particle beyond the wall surface after a step is "
-                    "put back on it without outward normal velocity (u.n = 0); none: only the "
-                    "wall particles' pressure and the collision model hold the fluid "
-                    "(docs/walls.md).",
-                    ["no_penetration", "none"],
-                    "no_penetration",
-                ),
-            },
-            default={},
-        ),
-        "pressure_solver": _object(
+        "outputs": OUTPUTS_SCHEMA,
+        "motion": motion_schema(),
+        **_method_sections(),
+        "walls": WALLS_SCHEMA,
+        "pressure_solver": mapping(
             "Pressure Poisson solver.",
             {
-                "method": _enum(
+                "method": enum(
                     "Linear solver (see solver.pressure.SOLVERS); chosen by measurement "
                     "(python -m solver bench --solvers). deflated_cg: Jacobi-PCG deflated by "
                     "an aggregation coarse space (Saad, Yeung, Erhel & Guyomarc'h 2000), about "
@@ -514,7 +119,7 @@ SCENE_SCHEMA: dict[str, Any] = _object(
                     ["deflated_cg", "jacobi_cg", "sgs_cg", "amg_cg", "direct"],
                     "deflated_cg",
                 ),
-                "tolerance": _number(
+                "tolerance": number(
                     "Relative residual tolerance, checked against its effect on P1 (python -m "
                     "solver bench --solvers): re-solving every step of the 4 mm dam-break "
                     "impact at 1e-8 instead of 1e-10 changes P1 by under 0.0001 % of its peak "
@@ -527,53 +132,14 @@ SCENE_SCHEMA: dict[str, Any] = _object(
                     exclusiveMaximum=1,
                     default=1.0e-8,
                 ),
-                "max_iterations": _integer(
+                "max_iterations": integer(
                     "Iteration limit; project default.", minimum=1, default=5000
                 ),
             },
             default={},
         ),
-        "diagnostics": _object(
-            "Post-processing parameters.",
-            {
-                "probe_radius": _number(
-                    "Pressure probe averaging radius (in l0); project default.",
-                    exclusiveMinimum=0,
-                    default=2.1,
-                ),
-                "gauge_halfwidth": _number(
-                    "Half-width of the gauge column (in l0); project default.",
-                    exclusiveMinimum=0,
-                    default=1.0,
-                ),
-                "gap": _number(
-                    "A gap larger than this (in l0) separates a detached droplet from the "
-                    "connected fluid; project default.",
-                    exclusiveMinimum=0,
-                    default=2.0,
-                ),
-            },
-            default={},
-        ),
-        "guards": _object(
-            "Run-time safety limits.",
-            {
-                "max_speed": _number(
-                    "Abort above this particle speed (m/s); null = automatic.",
-                    nullable=True,
-                    exclusiveMinimum=0,
-                    default=None,
-                ),
-                "left_tank": _enum(
-                    "A fluid particle beyond the outer edge of the wall layers: stop the run "
-                    "(status unstable), or remove it from the run and go on (counted per "
-                    "sample in removed_particles, with a warning).",
-                    ["stop", "remove"],
-                    "stop",
-                ),
-            },
-            default={},
-        ),
+        "diagnostics": DIAGNOSTICS_SCHEMA,
+        "guards": GUARDS_SCHEMA,
     },
     required=["name", "tank", "fluid", "resolution", "time"],
 )
@@ -594,8 +160,6 @@ def _check_semantics(scene: dict) -> None:
     time = scene["time"]
 
     if scene["motion"]["kind"] == "table":
-        from solver.motion import read_table
-
         try:
             read_table(scene["motion"]["file"])
         except (OSError, ValueError) as exc:
@@ -662,7 +226,7 @@ def _check_semantics(scene: dict) -> None:
         raise _fail("time.dt_min", dt_min, f"must be <= {dt_max!r} (time.dt_max)")
 
     motion = scene["motion"]
-    own = MOTION_KINDS[motion["kind"]]
+    own = MOTIONS[motion["kind"]].parameters
     for key in motion:
         if key != "kind" and key not in own:
             raise _fail(

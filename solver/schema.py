@@ -11,14 +11,29 @@ from __future__ import annotations
 import copy
 import math
 import re
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from typing import Any
 
 import jsonschema
 from jsonschema import Draft202012Validator
 from jsonschema.exceptions import ValidationError, best_match
 
-__all__ = ["ConfigError", "describe", "fill_defaults", "format_path", "validate"]
+__all__ = [
+    "ConfigError",
+    "boolean",
+    "describe",
+    "enum",
+    "fill_defaults",
+    "format_path",
+    "integer",
+    "mapping",
+    "named_mapping",
+    "number",
+    "point",
+    "validate",
+]
+
+NAME_PATTERN = "^[A-Za-z][A-Za-z0-9_]*$"
 
 _MAX_VALUE_CHARS = 80
 
@@ -262,3 +277,54 @@ def _word(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     return str(value)
+
+
+# --------------------------------------------------------------------------------------
+# schema building blocks: each component writes its schema piece with these
+
+
+def number(description: str, *, nullable: bool = False, **rules: Any) -> dict:
+    """Number property; `rules` are JSON-Schema keywords (`default`, `exclusiveMinimum`...)."""
+    kind = ["number", "null"] if nullable else "number"
+    return {"type": kind, "description": description} | rules
+
+
+def integer(description: str, **rules: Any) -> dict:
+    return {"type": "integer", "description": description} | rules
+
+
+def boolean(description: str, default: bool) -> dict:
+    return {"type": "boolean", "description": description, "default": default}
+
+
+def enum(description: str, values: list[str], default: str) -> dict:
+    return {"type": "string", "enum": values, "description": description, "default": default}
+
+
+def mapping(description: str, properties: dict, required: Iterable[str] = (), **rules: Any) -> dict:
+    """Closed mapping: only the listed keys are allowed."""
+    schema = {
+        "type": "object",
+        "description": description,
+        "properties": properties,
+        "additionalProperties": False,
+    }
+    if required:
+        schema["required"] = list(required)
+    return schema | rules
+
+
+def named_mapping(description: str, value_schema: dict) -> dict:
+    """Mapping from a user-chosen name (letter, then letters/digits/_) to `value_schema`."""
+    return {
+        "type": "object",
+        "description": description,
+        "propertyNames": {"type": "string", "pattern": NAME_PATTERN},
+        "additionalProperties": value_schema,
+        "default": {},
+    }
+
+
+def point(description: str, *axes: str) -> dict:
+    coords = {axis: number(f"{axis} coordinate (m)") for axis in axes}
+    return mapping(description, coords, required=axes)

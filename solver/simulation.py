@@ -1,7 +1,8 @@
 """The time loop: ``run(scene) -> xarray.Dataset`` (no file I/O here).
 
-A step of the original MPS method is the sequence of :mod:`solver.mps` (eqs. 4-7) around the
-pressure Poisson equation of :mod:`solver.pressure` (eq. 6).  The loop
+A step is the scene's method (:mod:`solver.methods`: the original MPS step of eqs. 4-7 around
+the pressure Poisson equation of eq. 6, or that step plus the sub-flow of eqs. 8-11); the loop
+knows the method only through its interface (:class:`solver.methods.base.Method`).  The loop
 
 - rebuilds the cell-sorted neighbour list when any particle has moved more than half the skin;
 - chooses the time step from the Courant limit ``cfl * l0 / max|u|``, the viscous limit
@@ -18,13 +19,14 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from solver import guards, mps, output, pressure, probes, subflow, walls
+from solver import guards, output, probes
 from solver.geometry import build_particles, lattice_constants, tank_bounds
 from solver.kinds import DUMMY, FLUID, OUT
 from solver.memory import check_memory
-from solver.motion import TankMotion
+from solver.methods import method_class
+from solver.motion import make_motion
 from solver.neighbours import cell_sort, max_displacement, neighbour_list
-from solver.operators import DIM, number_density
+from solver.operators import DIM
 from solver.scene import load_scene
 
 #: a pressure solve is accepted if it ends within this factor of the requested tolerance
@@ -66,7 +68,7 @@ class Simulation:
         )
         self.density = scene["fluid"]["density"]
         self.viscosity = scene["fluid"]["viscosity"]
-        self.motion = TankMotion(scene["motion"], scene["gravity"])
+        self.motion = make_motion(scene["motion"], scene["gravity"])
         self.skin = m["neighbour_skin"] * l0
         self.list_radius = (
             max(self.lattice.re_number_density, self.lattice.re_gradient, self.lattice.re_laplacian)
@@ -87,50 +89,13 @@ class Simulation:
         self.kind = kind
         self.particle_id = np.arange(n, dtype=np.int64)
         self.velocity = np.zeros((n, 2))
-        self.pressure = np.zeros(n)
-        self.number_density = np.zeros(n)
-        self.unknown = np.zeros(n, np.bool_)
+        self.pressure = np.zeros(n)  # the particles' pressure, eq. (6)
         self.not_dummy = kind != DUMMY
         self.n_fluid = int((kind == FLUID).sum())
         self.mass = self.density * l0**DIM
-        # scratch, allocated once
-        self.scratch = np.zeros((n, 2))
-        self.poisson = pressure.make_solver(scene["pressure_solver"]["method"], n)
-        self.diag = np.zeros(n)
-        self.row_len = np.zeros(n, np.int64)
-        self.rhs = np.zeros(n)
-        self.col = np.zeros(0, np.int32)
-        self.val = np.zeros(0)
-        self.subflow = scene["method"] == "subflow"
         self.permuted = ["position", "velocity", "pressure", "kind", "particle_id", "not_dummy"]
-        if self.subflow:
-            # nothing of this is allocated for the original method
-            self.velocity_ale = np.zeros((n, 2))  # u_ALE = u = 0 at t = 0
-            self.pressure_ale = np.zeros(n)
-            self.position_start = np.zeros((n, 2))  # r^n of the current step
-            self.velocity_start = np.zeros((n, 2))  # u^n of the current step
-            self.velocity_star_ale = np.zeros((n, 2))
-            self.rhs_ale = np.zeros(n)
-            self.surface_band = np.zeros(n, np.bool_)  # marked by subflow.pressure_system
-            self.unknown_ale = np.zeros(n, np.bool_)
-            if scene["subflow"]["relaxation"] == "smoothed":
-                # scratch of subflow.relax_towards_smoothed_particles: <u>_i, and no particle
-                # left out of the mean but the non-fluid ones
-                self.smoothed_velocity = np.zeros((n, 2))
-                self.none_skipped = np.zeros(n, np.bool_)
-            self.permuted += [
-                "velocity_ale",
-                "pressure_ale",
-                "position_start",
-                "velocity_start",
-            ]
-            self.subflow_iterations = 0
-            self.subflow_resets = 0
-            self.subflow_residual = 0.0
-            tolerance = scene["subflow"]["tolerance"]
-            self.subflow_tolerance = (
-                scene["pressure_solver"]["tolerance"] if tolerance is None else tolerance
-            )
+        # the method's state (nothing of the sub-flow is allocated for the original method)
+        self.method = method_class(scene["method"])(self)
         self.rebuilds = 0
         self.wall_corrected = 0  # fluid particles beyond the wall surface since the last sample
         self.wall_penetration = 0.0  # the deepest of them (m)
@@ -144,322 +109,30 @@ class Simulation:
     def _rebuild(self):
         """Sort the particles by cell and build the neighbour list (radius re_max + skin)."""
         order = cell_sort(self.position, self.list_radius)[0]
-        for name in self.permuted:
-            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+        owners = [(self, name) for name in self.permuted]
+        owners += [(self.method, name) for name in self.method.permuted]
+        for owner, name in owners:
+            setattr(owner, name, np.ascontiguousarray(getattr(owner, name)[order]))
         self.start, self.index = neighbour_list(self.position, self.kind, self.list_radius)
-        if self.col.shape[0] < int(self.index.shape[0] * 1.03) + 16:
-            # 10 % headroom: the list grows at impacts, but each entry costs 12 bytes here; the
-            # spare tail beyond the list also takes the deflated solver's rows that have no room
-            # for their A Z entries in place (a few per thousand, see pressure.DeflatedCG)
-            capacity = int(self.index.shape[0] * 1.1) + 16
-            self.col = np.zeros(capacity, np.int32)
-            self.val = np.zeros(capacity)
+        self.method.on_rebuild()
         self.reference_position = self.position.copy()
         self.rebuilds += 1
 
-    def _maybe_rebuild(self):
+    def maybe_rebuild(self):
+        """Rebuild the neighbour list if a particle moved more than half the skin (called by the
+        method's step once the particles have moved)."""
         if max_displacement(self.position, self.reference_position) > 0.5 * self.skin:
             self._rebuild()
 
     # -- one step ----------------------------------------------------------------------------
-    def solve_pressure(self, dt, timers):
-        """Number density at r*, free surface, the Poisson matrix and eq. (6).
-
-        Returns (iterations, residual).  The sub-flow solve of the same step (eq. 10, at r^n and
-        with its own free-surface set, so a different matrix) then sets up the same solver
-        object, ``self.poisson``, again, keeping the deflation aggregates of this set-up.
-        """
-        lat = self.lattice
-        m = self.scene["mps"]
-        ps = self.scene["pressure_solver"]
-        t0 = wallclock.perf_counter()
-        number_density(
-            self.position,
-            self.not_dummy,
-            self.start,
-            self.index,
-            lat.re_number_density,
-            self.number_density,
-        )
-        self.n_surface = pressure.free_surface(
-            self.kind, self.number_density, lat.n0_number_density, m["surface_beta"], self.unknown
-        )
-        coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
-        shift = self.density * m["compressibility"] / dt**2
-        pressure.assemble_poisson(
-            self.position,
-            self.kind,
-            self.unknown,
-            self.start,
-            self.index,
-            lat.re_laplacian,
-            coef,
-            shift,
-            self.diag,
-            self.row_len,
-            self.col,
-            self.val,
-        )
-        if shift == 0.0:
-            pressure.pin_isolated_groups(
-                self.unknown, self.diag, self.start, self.row_len, self.col, self.val
-            )
-        pressure.mps_source(
-            self.number_density,
-            self.unknown,
-            lat.n0_number_density,
-            self.density,
-            dt,
-            m["relaxation"],
-            self.rhs,
-        )
-        self.poisson.setup(self.diag, self.start, self.row_len, self.col, self.val, self.unknown)
-        t1 = wallclock.perf_counter()
-        iterations, residual = self.poisson.solve(
-            self.rhs, self.pressure, ps["tolerance"], ps["max_iterations"]
-        )
-        if m["clip_negative_pressure"]:
-            np.maximum(self.pressure, 0.0, out=self.pressure)
-        t2 = wallclock.perf_counter()
-        timers["pressure_assembly"] += t1 - t0
-        timers["pressure_solve"] += t2 - t1
-        return iterations, residual
-
     def step(self, t, dt, timers):
-        """Advance by ``dt``: the MPS step (eqs. 4-7), then the sub-flow (eqs. 8-11) if asked.
+        """Advance by ``dt`` with the scene's method.
 
-        Returns (iterations, residual, vmax) of the MPS step; the sub-flow's are kept in
-        ``subflow_iterations`` and ``subflow_residual``.
+        Returns (iterations, residual, vmax) of the particle pressure solve and the largest
+        particle speed; every solve of the step is in ``method.solves()``.
         """
-        lat = self.lattice
-        m = self.scene["mps"]
-        c = self.scene["collision"]
-        t0 = wallclock.perf_counter()
-        gx, gy = self.motion.body_force(t)
-        if self.subflow:
-            self.position_start[:] = self.position
-            self.velocity_start[:] = self.velocity
-        mps.explicit_step(
-            self.position,
-            self.velocity,
-            self.kind,
-            self.start,
-            self.index,
-            lat.re_laplacian,
-            2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian),
-            self.viscosity,
-            gx,
-            gy,
-            dt,
-            self.scratch,
-        )
-        if c["enabled"]:
-            self.n_collided = mps.collide(
-                self.position,
-                self.velocity,
-                self.kind,
-                self.start,
-                self.index,
-                c["distance"] * self.l0,
-                c["restitution"],
-                dt,
-                self.scratch,
-            )
-        t1 = wallclock.perf_counter()
-        self._maybe_rebuild()
-        t2 = wallclock.perf_counter()
-        iterations, residual = self.solve_pressure(dt, timers)
-        t3 = wallclock.perf_counter()
-        vmax = mps.correct(
-            self.position,
-            self.velocity,
-            self.kind,
-            self.pressure,
-            self.start,
-            self.index,
-            lat.re_gradient,
-            lat.n0_gradient,
-            m["gradient_normalisation"] == "local",
-            m["gradient_minimum_pressure"],
-            self.density,
-            dt,
-            self.scratch,
-        )
-        tank = self.scene["tank"]
-        beyond, depth = walls.wall_surface(
-            self.position,
-            self.velocity,
-            self.kind,
-            tank["length"],
-            tank["height"],
-            tank["roof"],
-            (tank["wall_layers"] + tank["dummy_layers"]) * self.l0,
-            self.scene["walls"]["surface_condition"] == "no_penetration",
-        )
-        self.wall_corrected += beyond
-        self.wall_penetration = max(self.wall_penetration, depth)
-        t4 = wallclock.perf_counter()
-        timers["explicit"] += (t1 - t0) + (t4 - t3)
-        timers["neighbours"] += t2 - t1
-        if self.subflow:
-            self.subflow_step(dt, gx, gy, first=t == 0.0)
-            timers["subflow"] += wallclock.perf_counter() - t4
-        return iterations, residual, vmax
-
-    def subflow_step(self, dt, gx, gy, first=False):
-        """One step of the sub-flow field on the arrangement r^n (eqs. 8-11, solver.subflow).
-
-        ``first``: the step from t = 0, where P_ALE has no history yet, so eq. (10) is solved
-        without the sub-flow compressibility term (``subflow.sound_speed``) and gives the
-        consistent initial pressure.
-        """
-        lat = self.lattice
-        sf = self.scene["subflow"]
-        ps = self.scene["pressure_solver"]
-        self.steps_done = getattr(self, "steps_done", 0) + 1
-        if sf["resync_interval"] and self.steps_done % sf["resync_interval"] == 0:
-            self.velocity_ale[:] = self.velocity_start
-        if sf["relaxation_time"] > 0.0:
-            factor = min(dt / sf["relaxation_time"], 1.0)
-            if sf["relaxation"] == "velocity":
-                subflow.relax_towards_particles(
-                    self.velocity_ale, self.velocity_start, self.kind, factor
-                )
-            elif sf["relaxation"] == "momentum":
-                subflow.relax_mean_towards_particles(
-                    self.velocity_ale, self.velocity_start, self.kind, factor
-                )
-            else:
-                subflow.relax_towards_smoothed_particles(
-                    self.position_start,
-                    self.velocity_ale,
-                    self.velocity_start,
-                    self.kind,
-                    self.none_skipped,
-                    self.start,
-                    self.index,
-                    lat.re_gradient,
-                    factor,
-                    self.smoothed_velocity,
-                )
-        node_velocity = self.velocity if sf["node_velocity"] == "new" else self.velocity_start
-        unknown = self.unknown
-        if sf["surface_set"] == "open":
-            unknown = self.unknown_ale
-            self.holes_filled = subflow.surface_set(
-                self.position_start,
-                self.kind,
-                self.unknown,
-                self.number_density,
-                sf["hole_density"] * lat.n0_number_density,
-                self.start,
-                self.index,
-                lat.re_gradient,
-                np.cos(np.radians(sf["surface_cone"])),
-                unknown,
-            )
-        coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
-        compressible = sf["sound_speed"] > 0.0 and not first
-        if compressible:
-            shift = 1.0 / (sf["sound_speed"] * dt) ** 2  # rho kappa / dt^2, kappa = 1/(rho c^2)
-        else:
-            shift = self.density * self.scene["mps"]["compressibility"] / dt**2
-        subflow.predict(
-            self.position_start,
-            self.velocity_ale,
-            node_velocity,
-            self.kind,
-            self.start,
-            self.index,
-            lat.re_gradient,
-            lat.re_laplacian,
-            coef,
-            self.viscosity,
-            gx,
-            gy,
-            dt,
-            sf["convection"],
-            self.velocity_star_ale,
-        )
-        # the MPS solve of this step is done and nothing reads its matrix again, so eq. (10) is
-        # assembled into the same buffers (in the same neighbour pass as its right-hand side)
-        # and set up in the same solver object (work space, aggregation buffers): one set, not
-        # two (0.76 kB per particle less at l0 = 2.5 mm)
-        self.surface_tied = subflow.pressure_system(
-            self.position_start,
-            self.velocity_star_ale,
-            self.kind,
-            unknown,
-            self.start,
-            self.index,
-            lat.re_gradient,
-            lat.n0_gradient,
-            sf["normalisation"] == "local",
-            sf["operators"] == "corrected",
-            self.density,
-            dt,
-            sf["surface_asymmetry"],
-            lat.re_laplacian,
-            coef,
-            shift,
-            self.rhs_ale,
-            self.surface_band,
-            self.diag,
-            self.row_len,
-            self.col,
-            self.val,
-        )
-        if compressible:
-            # the P^n part of kappa (P^{n+1} - P^n) / dt, on the unknowns only (Dirichlet rows
-            # must keep P_ALE = 0); P^n is the sub-flow pressure of the same particle (node)
-            subflow.add_pressure_history(self.rhs_ale, self.pressure_ale, unknown, shift)
-        self.poisson.setup(
-            self.diag, self.start, self.row_len, self.col, self.val, unknown, keep_coarse_space=True
-        )
-        self.subflow_iterations, self.subflow_residual = self.poisson.solve(
-            self.rhs_ale, self.pressure_ale, self.subflow_tolerance, ps["max_iterations"]
-        )
-        if sf["clip_negative_pressure"]:
-            np.maximum(self.pressure_ale, 0.0, out=self.pressure_ale)
-        subflow.project(
-            self.position_start,
-            self.velocity_star_ale,
-            self.kind,
-            self.pressure_ale,
-            self.start,
-            self.index,
-            lat.re_gradient,
-            lat.n0_gradient,
-            sf["normalisation"] == "local",
-            sf["gradient_minimum_pressure"],
-            sf["operators"] == "corrected",
-            self.density,
-            dt,
-            self.velocity_ale,
-        )
-        if sf["surface_velocity"] != "free":
-            band = self.surface_band
-            if sf["surface_velocity"] == "particle":
-                self.velocity_ale[band] = self.velocity[band]
-            else:
-                subflow.extrapolate_band(
-                    self.position_start,
-                    self.velocity_ale,
-                    self.velocity,
-                    self.kind,
-                    band,
-                    self.start,
-                    self.index,
-                    lat.re_laplacian,
-                )
-        if sf["reset_deviation"] > 0.0:
-            self.subflow_resets += subflow.reset_runaways(
-                self.velocity_ale,
-                self.velocity,
-                self.kind,
-                sf["reset_deviation"] * self.speed_ref,
-                sf["reset_criterion"] == "speed",
-            )
+        iterations, vmax = self.method.step(t, dt, timers)
+        return iterations, self.method.solves()[0].residual, vmax
 
     def next_dt(self, vmax):
         """Time step for a fluid whose fastest particle moves at ``vmax``."""
@@ -474,10 +147,10 @@ class Simulation:
     def probe_values(self, out):
         """Wall pressure at every probe from the current state (see probes.probe_pressure).
 
-        ``out[0]`` gets the method's pressure (P_ALE for the sub-flow method, else the MPS
-        pressure); for the sub-flow method ``out[1]`` gets the MPS pressure of the same run.
+        ``out[row]`` gets the method's pressure field ``row`` (row 0 the method's own pressure,
+        e.g. P_ALE for the sub-flow method; row 1 there the MPS pressure of the same run).
         """
-        fields = [self.pressure_ale, self.pressure] if self.subflow else [self.pressure]
+        fields = [field for field, _ in self.method.field_arrays()]
         for row, field in zip(out, fields, strict=True):
             probes.probe_pressure(
                 self.position,
@@ -493,15 +166,13 @@ class Simulation:
         """Wall forces on the walls at ``wall_x`` and the fluid momentum from the current state
         (``outputs.wall_forces``).
 
-        ``out[row] = (F_left, F_right, P_x)`` with row 0 the method's pressure and, for the
-        sub-flow method, row 1 the MPS pressure (probes.wall_forces, probes.fluid_momentum).
-        ``P_x`` is the momentum of the velocity field that the row's pressure acts on: the
-        particles' for the MPS pressure, the sub-flow's (``u_ALE``) for P_ALE.
+        ``out[row] = (F_left, F_right, P_x)`` for the method's pressure field ``row``
+        (probes.wall_forces, probes.fluid_momentum).  ``P_x`` is the momentum of the velocity
+        field that the row's pressure acts on: the particles' for the MPS pressure, the
+        sub-flow's (``u_ALE``) for P_ALE.
         """
-        fields = [self.pressure_ale, self.pressure] if self.subflow else [self.pressure]
-        velocities = [self.velocity_ale, self.velocity] if self.subflow else [self.velocity]
         walls = len(output.WALLS)
-        for row, field, velocity in zip(out, fields, velocities, strict=True):
+        for row, (field, velocity) in zip(out, self.method.field_arrays(), strict=True):
             momentum = probes.fluid_momentum(velocity, self.kind, self.mass)
             probes.wall_forces(
                 self.position,
@@ -538,13 +209,7 @@ class Simulation:
         )
         fluid = self.kind == FLUID
         speed = np.hypot(self.velocity[fluid, 0], self.velocity[fluid, 1])
-        if self.subflow:
-            recorder.record_diagnostics(
-                k,
-                subflow_velocity_deviation=subflow.velocity_deviation(
-                    self.velocity_ale, self.velocity, self.kind
-                ),
-            )
+        recorder.record_diagnostics(k, **self.method.sample())
         recorder.record_diagnostics(
             k,
             dt=dt,
@@ -552,7 +217,7 @@ class Simulation:
             kinetic_energy=kinetic,
             potential_energy=potential,
             max_speed=float(speed.max()) if speed.size else 0.0,
-            free_surface_particles=self.n_surface,
+            free_surface_particles=self.method.free_surface_particles(),
             wall_penetration=self.wall_penetration,
         )
 
@@ -568,22 +233,26 @@ class Simulation:
             out[removed] = np.nan
             return out
 
+        pressures = {
+            name.snapshot_variable: field(pressure)
+            for name, (pressure, _) in zip(
+                self.method.fields, self.method.field_arrays(), strict=True
+            )
+        }
         recorder.record_snapshot(
             k,
             x=field(self.position[:, 0]),
             y=field(self.position[:, 1]),
             u=field(self.velocity[:, 0]),
             v=field(self.velocity[:, 1]),
-            pressure=field(self.pressure_ale if self.subflow else self.pressure),
+            **pressures,
         )
-        if self.subflow:
-            recorder.record_snapshot(k, pressure_mps=field(self.pressure))
 
     # -- the loop ----------------------------------------------------------------------------
     def _start(self):
         """Loop state at t = 0: eq. (6) at rest, so that sample 0 is a solved state."""
         sc = self.scene
-        recorder = output.Recorder(sc, self.n_fluid, subflow=self.subflow)
+        recorder = output.Recorder(sc, self.n_fluid, self.method)
         recorder.motion = self.motion
         self.probe_x, self.probe_y = recorder.probe_x, recorder.probe_y
         loop = SimpleNamespace(
@@ -592,7 +261,6 @@ class Simulation:
             t=0.0,
             steps=0,
             iterations_since=0,
-            subflow_iterations_since=0,
             steps_since=0,
             limited_since=0,
             status="completed",
@@ -601,11 +269,9 @@ class Simulation:
             next_snapshot=0,
             wall_time=0.0,  # wall time of the finished segments (a resumed run has several)
         )
-        self.n_surface = 0
-        self.n_collided = 0
         dt = self.next_dt(0.0)
-        self.solve_pressure(dt, loop.timers)
-        loop.previous = np.zeros((2 if self.subflow else 1, len(recorder.probe_names)))
+        self.method.start(dt, loop.timers)
+        loop.previous = np.zeros((len(self.method.fields), len(recorder.probe_names)))
         loop.current = np.zeros_like(loop.previous)
         self.probe_values(loop.previous)
         recorder.record_probes(0, loop.previous)
@@ -649,7 +315,6 @@ class Simulation:
         eps = 1e-9 * interval
         started = wallclock.perf_counter()
         last_report = last_checkpoint = started
-        tolerance = sc["pressure_solver"]["tolerance"]
         while loop.next_sample < recorder.n_samples and loop.status == "completed":
             dt = self.next_dt(loop.vmax)
             iterations, residual, loop.vmax = self.step(loop.t, dt, timers)
@@ -658,8 +323,6 @@ class Simulation:
             loop.steps += 1
             loop.steps_since += 1
             loop.iterations_since += iterations
-            if self.subflow:
-                loop.subflow_iterations_since += self.subflow_iterations
             if sc["guards"]["left_tank"] == "remove":
                 removed = guards.remove_escaped(
                     self.position, self.velocity, self.kind, *self.bounds, *self.park
@@ -677,21 +340,17 @@ class Simulation:
             if code != guards.OK:
                 loop.status = f"unstable: {guards.REASONS[code]} at t={t:.6g}"
                 break
-            if self.subflow:
-                code, _ = guards.check_subflow(
-                    self.velocity_ale, self.pressure_ale, self.kind, self.max_speed, self.p_bound
-                )
-                if code != guards.OK:
-                    loop.status = f"unstable: {guards.REASONS[code]} at t={t:.6g}"
-                    break
-            unconverged = _unconverged("pressure", residual, iterations, tolerance)
-            if self.subflow and not unconverged:
+            code = self.method.check()
+            if code != guards.OK:
+                loop.status = f"unstable: {guards.REASONS[code]} at t={t:.6g}"
+                break
+            unconverged = ""
+            for solve in self.method.solves():
                 unconverged = _unconverged(
-                    "sub-flow pressure",
-                    self.subflow_residual,
-                    self.subflow_iterations,
-                    self.subflow_tolerance,
+                    solve.name, solve.residual, solve.iterations, solve.tolerance
                 )
+                if unconverged:
+                    break
             if unconverged:
                 loop.status = f"unstable: {unconverged} at t={t:.6g}"
                 break
@@ -707,7 +366,7 @@ class Simulation:
             # averages since the previous sample; several samples may fall in one step when the
             # output interval is shorter than dt: they share them
             mean_iterations = loop.iterations_since / loop.steps_since
-            mean_subflow_iterations = loop.subflow_iterations_since / loop.steps_since
+            method_interval = self.method.interval(loop.steps_since)
             sampled = False
             while loop.next_sample < recorder.n_samples and t >= loop.next_sample * interval - eps:
                 k = loop.next_sample
@@ -720,12 +379,7 @@ class Simulation:
                         + weight * (loop.forces_current - loop.forces_previous),
                     )
                 self.measure(recorder, k, dt, mean_iterations)
-                if self.subflow:
-                    recorder.record_diagnostics(
-                        k,
-                        subflow_iterations=mean_subflow_iterations,
-                        subflow_resets=self.subflow_resets,
-                    )
+                recorder.record_diagnostics(k, **method_interval)
                 recorder.speed_limited[k] = loop.limited_since
                 recorder.wall_corrected[k] = self.wall_corrected
                 recorder.removed[k] = self.removed
@@ -736,9 +390,7 @@ class Simulation:
                 loop.iterations_since = loop.steps_since = loop.limited_since = 0
                 self.wall_corrected = 0
                 self.wall_penetration = 0.0
-                loop.subflow_iterations_since = 0
-                if self.subflow:
-                    self.subflow_resets = 0
+                self.method.restart_interval()
             while (
                 loop.next_snapshot < len(snapshot_times)
                 and t >= snapshot_times[loop.next_snapshot] - eps

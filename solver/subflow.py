@@ -162,8 +162,7 @@ def predict(
     re_laplacian,
     laplacian_coef,
     viscosity,
-    gx,
-    gy,
+    body_force,
     dt,
     convection,
     out,
@@ -219,8 +218,8 @@ def predict(
             rel_y = vi - node_velocity[i, 1]
             cx = s * (rel_x * gux + rel_y * guy)
             cy = s * (rel_x * gvx + rel_y * gvy)
-        out[i, 0] = ui + dt * (-cx + gx + viscosity * laplacian_coef * lap_u)
-        out[i, 1] = vi + dt * (-cy + gy + viscosity * laplacian_coef * lap_v)
+        out[i, 0] = ui + dt * (-cx + body_force[i, 0] + viscosity * laplacian_coef * lap_u)
+        out[i, 1] = vi + dt * (-cy + body_force[i, 1] + viscosity * laplacian_coef * lap_v)
 
 
 @numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)

@@ -17,6 +17,7 @@ docs/walls.md has the measurements that chose it.
 import numba
 
 from solver.kinds import FLUID
+from solver.schema import enum, mapping
 
 
 @numba.njit(cache=True)
@@ -66,3 +67,20 @@ def wall_surface(position, velocity, kind, length, height, roof, reach, correct)
             position[i, 1] = height
             velocity[i, 1] = min(velocity[i, 1], 0.0)
     return count, deepest
+
+
+# -- schema piece of the scene (solver.scene assembles them) ------------------------------
+WALLS_SCHEMA = mapping(
+    "Wall surface condition (solver.walls).",
+    {
+        "surface_condition": enum(
+            "no_penetration: a fluid particle beyond the wall surface after a step is "
+            "put back on it without outward normal velocity (u.n = 0); none: only the "
+            "wall particles' pressure and the collision model hold the fluid "
+            "(docs/walls.md).",
+            ["no_penetration", "none"],
+            "no_penetration",
+        ),
+    },
+    default={},
+)

@@ -11,7 +11,7 @@ import xarray as xr
 from solver import probes
 from solver.analysis import forces
 from solver.kinds import DUMMY, FLUID, WALL
-from solver.motion import _smoothstep
+from solver.motion import smoothstep
 from solver.scene import load_scene
 from solver.simulation import run
 
@@ -118,7 +118,7 @@ def accelerated_tank(tmp_path_factory):
     so one run gives both pressures (the particle motion is the original method's)."""
     a0, ramp, end = 0.5, 2.0, 3.5
     t = np.arange(0.0, end + 0.5, 0.002)
-    accel = a0 * _smoothstep(t / ramp)[0]
+    accel = a0 * smoothstep(t / ramp)[0]
     speed = np.concatenate([[0.0], np.cumsum(0.5 * (accel[1:] + accel[:-1]) * np.diff(t))])
     x = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))])
     path = tmp_path_factory.mktemp("motion") / "accelerate.csv"

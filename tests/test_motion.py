@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from solver.motion import TankMotion
+from solver.motion import make_motion
 from solver.scene import load_scene
 from solver.schema import ConfigError
 
@@ -11,7 +11,7 @@ G = 9.81
 
 
 def _sway(ramp_periods=3.0):
-    return TankMotion(
+    return make_motion(
         {"kind": "sway", "amplitude": 0.06, "period": 1.3, "ramp_periods": ramp_periods}, G
     )
 
@@ -38,8 +38,12 @@ def test_sway_ramp_starts_at_rest_and_ends_in_pure_sine():
 def test_body_force_is_minus_tank_acceleration():
     m = _sway(0.0)
     t = 0.2
-    gx, gy = m.body_force(t)
-    assert gx == pytest.approx(-float(m.acceleration(t))) and gy == -G
+    position = np.array([[0.1, 0.2], [0.5, 0.05], [0.3, 0.3]])
+    force = m.body_force(t, position, np.zeros_like(position), np.full_like(position, np.nan))
+    # a translation: the same force on every particle, wherever it is and however it moves
+    assert np.all(force[:, 0] == pytest.approx(-float(m.acceleration(t)))) and np.all(
+        force[:, 1] == -G
+    )
 
 
 def test_table_motion_acceleration_from_quintic_spline(tmp_path):
@@ -48,7 +52,7 @@ def test_table_motion_acceleration_from_quintic_spline(tmp_path):
     x = 0.01 * np.sin(w * t)
     path = tmp_path / "motion.csv"
     np.savetxt(path, np.column_stack([t, x]), delimiter=",", header="t,x", comments="")
-    m = TankMotion({"kind": "table", "file": str(path)}, G)
+    m = make_motion({"kind": "table", "file": str(path)}, G)
     inner = np.linspace(0.2, 1.8, 200)
     exact = -0.01 * w**2 * np.sin(w * inner)
     assert np.abs(m.acceleration(inner) - exact).max() < 0.01 * 0.01 * w**2

@@ -146,7 +146,7 @@ def test_dam_break_impact_keeps_the_matrix_in_place_and_within_the_memory_target
     scene = load_scene("dambreak", ["resolution.l0=0.005", "time.end=0.45", "snapshots=[]"])
     sim = Simulation(scene)
     sim.run()
-    assert sim.poisson.most_overflow_rows > 0 and sim.poisson.full_copies == 0
+    assert sim.method.poisson.most_overflow_rows > 0 and sim.method.poisson.full_copies == 0
     assert array_bytes(sim) / len(sim.kind) < 1500
 
 

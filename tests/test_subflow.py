@@ -50,8 +50,7 @@ def test_predict_eq8_convection_of_a_linear_field(lattice):
         RE_LAP,
         coef,
         1e-6,
-        0.0,
-        gy,
+        np.tile([0.0, gy], (len(position), 1)),
         dt,
         True,
         out,
@@ -113,9 +112,9 @@ def test_surface_particles_follow_the_particle_velocity(lattice):
         )
     )
     sim.run()
-    band = sim.surface_band
-    assert sim.surface_tied == band.sum() > 0
-    assert np.array_equal(sim.velocity_ale[band], sim.velocity[band])
+    band = sim.method.surface_band
+    assert sim.method.surface_tied == band.sum() > 0
+    assert np.array_equal(sim.method.velocity_ale[band], sim.velocity[band])
 
 
 def _tiny(method, *overrides):
@@ -144,12 +143,12 @@ def test_subflow_tolerance_changes_the_sub_flow_solve_only():
     change = np.abs(loose.particle_pressure - tight.particle_pressure).max()
     assert 0.0 < change <= 0.01 * np.abs(tight.particle_pressure).max()
     # unset, it follows the MPS solve's tolerance
-    assert Simulation(_tiny("subflow", "subflow.tolerance=null")).subflow_tolerance == 1.0e-8
+    assert Simulation(_tiny("subflow", "subflow.tolerance=null")).method.subflow_tolerance == 1.0e-8
 
 
 def test_original_allocates_nothing_for_the_subflow():
     sim = Simulation(_tiny("original"))
-    assert not hasattr(sim, "velocity_ale") and not hasattr(sim, "pressure_ale")
+    assert not hasattr(sim.method, "velocity_ale") and not hasattr(sim.method, "pressure_ale")
     ds = solver.run(_tiny("original"))
     assert "pressure_mps" not in ds and "subflow_iterations" not in ds
 
@@ -451,7 +450,7 @@ def test_sound_speed_changes_the_sub_flow_only_and_not_its_first_step():
         dt = incompressible.next_dt(0.0)
         for sim in (incompressible, compressible):
             sim.step(t, dt, dict(sim.loop.timers))
-        same = np.array_equal(incompressible.pressure_ale, compressible.pressure_ale)
+        same = np.array_equal(incompressible.method.pressure_ale, compressible.method.pressure_ale)
         # from t = 0 there is no P_ALE history: the first step is the incompressible one
         assert same == (k == 0)
         assert np.array_equal(incompressible.position, compressible.position)
@@ -476,9 +475,9 @@ def _water_hammer(l0):
         dt = sim.next_dt(vmax)
         _, _, vmax = sim.step(t, dt, dict(sim.loop.timers))
         t += dt
-        x = sim.position_start  # the arrangement P_ALE was solved on
+        x = sim.method.position_start  # the arrangement P_ALE was solved on
         floor = (sim.kind == FLUID) & (x[:, 1] < 1.01 * l0) & (np.abs(x[:, 0] - 0.15) < 0.05)
-        rows.append((t * c / depth, sim.pressure_ale[floor].mean() / (rho_g * c * t)))
+        rows.append((t * c / depth, sim.method.pressure_ale[floor].mean() / (rho_g * c * t)))
     return np.array(rows)
 
 

@@ -102,8 +102,8 @@ def test_one_step_on_a_resting_column_leaves_the_measured_subflow_velocity(divis
     dt = sim.next_dt(0.0)
     sim.step(0.0, dt, dict(sim.loop.timers))
     fluid = sim.kind == FLUID
-    x, y = sim.position_start[fluid].T  # r^0, the resting lattice
-    component = np.abs(sim.velocity_ale[fluid]).max(axis=1) / (scene["gravity"] * dt)
+    x, y = sim.method.position_start[fluid].T  # r^0, the resting lattice
+    component = np.abs(sim.method.velocity_ale[fluid]).max(axis=1) / (scene["gravity"] * dt)
     length = scene["tank"]["length"]
     deep = np.minimum.reduce([depth - y, x, length - x, y]) >= depth / 4
     anywhere, deep_level = ONE_STEP_LEVEL[division]

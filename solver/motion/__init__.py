@@ -1,0 +1,61 @@
+"""Tank motion kinds: a registry from the scene's ``motion.kind`` to its class, and the schema
+of the scene's ``motion`` mapping built from the kinds' parameters.
+
+- ``none``: the tank at rest (:mod:`solver.motion.none`);
+- ``sway``: a sine with a smooth ramp (:mod:`solver.motion.sway`);
+- ``table``: a displacement table from a CSV file (:mod:`solver.motion.table`).
+
+The frame, the body force and how to add a kind: :mod:`solver.motion.base`.
+"""
+
+from typing import Any
+
+from solver.motion.base import Motion, smoothstep
+from solver.motion.none import NoMotion
+from solver.motion.sway import Sway
+from solver.motion.table import TableMotion, read_table
+from solver.schema import enum, mapping
+
+#: ``motion.kind`` -> class
+MOTIONS: dict[str, type[Motion]] = {cls.kind: cls for cls in (NoMotion, Sway, TableMotion)}
+
+
+def make_motion(motion, gravity):
+    """The :class:`Motion` of a validated ``motion`` mapping, with gravity ``gravity`` (m/s^2)."""
+    return MOTIONS[motion["kind"]](motion, gravity)
+
+
+def motion_schema() -> dict:
+    """The schema of the scene's ``motion``: ``kind`` and, per kind, its own parameters (the
+    parameters of the other kinds are rejected for it, its defaults are filled per kind)."""
+    properties: dict[str, dict] = {
+        "kind": enum("Prescribed tank motion.", list(MOTIONS), "none"),
+    }
+    branches = []
+    for kind, cls in MOTIONS.items():
+        parameters = cls.parameters
+        properties.update(
+            {key: {"description": sub.get("description", "")} for key, sub in parameters.items()}
+        )
+        if parameters or cls.required:
+            then: dict[str, Any] = {"properties": parameters}
+            if cls.required:
+                then["required"] = list(cls.required)
+            branches.append({"if": {"properties": {"kind": {"const": kind}}}, "then": then})
+    schema = mapping("Tank motion.", properties, default={})
+    if branches:
+        schema["allOf"] = branches
+    return schema
+
+
+__all__ = [
+    "MOTIONS",
+    "Motion",
+    "NoMotion",
+    "Sway",
+    "TableMotion",
+    "make_motion",
+    "motion_schema",
+    "read_table",
+    "smoothstep",
+]
