@@ -1,0 +1,75 @@
+"""The interface of every linear solver of the pressure equation, and the kernels all of them use.
+
+A solver is made for systems of ``n`` rows (``Solver(n)`` allocates its scratch arrays), takes a
+system assembled by :func:`solver.pressure.poisson.assemble_poisson` in :meth:`LinearSolver.setup`
+and then solves any number of right-hand sides with it in :meth:`LinearSolver.solve`, in place
+and warm-started from ``x``.  Every solver keeps identity rows identity (``x = 0`` off the
+unknowns) and reports the true relative residual ``||b - A x|| / ||b||``.
+"""
+
+from abc import ABC, abstractmethod
+
+import numba
+import numpy as np
+from numba import prange
+
+from solver.operators import SUM_FASTMATH
+
+
+@numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
+def _residual(diag, start, row_len, col, val, rhs, x, out):
+    """``out = rhs - A x``; returns ``||out||^2``."""
+    rr = 0.0
+    for i in prange(diag.shape[0]):
+        s = diag[i] * x[i]
+        for k in range(start[i], start[i] + row_len[i]):
+            s += val[k] * x[col[k]]
+        ri = rhs[i] - s
+        out[i] = ri
+        rr += ri * ri
+    return rr
+
+
+@numba.njit(parallel=True, cache=True)
+def _prepare(rhs, unknown, x):
+    """Zero ``x`` off the unknowns; returns ``||rhs||^2``."""
+    bb = 0.0
+    for i in prange(rhs.shape[0]):
+        if not unknown[i]:
+            x[i] = 0.0
+        bb += rhs[i] * rhs[i]
+    return bb
+
+
+class LinearSolver(ABC):
+    """A solver of the pressure system; set up once, solve any right-hand side.
+
+    The object keeps references to the CSR arrays passed to :meth:`setup`; every set-up replaces
+    the previous one, so the MPS solve (eq. 6) and then the sub-flow solve (eq. 10) of a step use
+    one object and one set of work arrays in turn.
+    """
+
+    #: the solver's key in :data:`solver.pressure.linsolve.SOLVERS` (``pressure_solver.method``)
+    name = ""
+    #: rows of the ``(work_rows, n)`` scratch array :attr:`work`
+    work_rows = 1
+
+    def __init__(self, n):
+        self.work = np.zeros((self.work_rows, n))
+
+    def setup(self, diag, start, row_len, col, val, unknown, keep_coarse_space=False):
+        """Take the system (``diag, start, row_len, col, val``) and its ``unknown`` rows.
+
+        ``keep_coarse_space`` lets a solver with a coarse space keep the previous set-up's (the
+        sub-flow solve of a step after the MPS solve); solvers without one ignore it.  A solver
+        that builds more extends this method and calls it first.
+        """
+        self.system = (diag, start, row_len, col, val)
+        self.unknown = unknown
+
+    @abstractmethod
+    def solve(self, rhs, x, tolerance, max_iterations):
+        """Solve in place, warm-started from ``x``; returns (iterations, relative residual).
+
+        Stops when ``||rhs - A x|| <= tolerance ||rhs||`` or after ``max_iterations``.
+        """

@@ -1,0 +1,111 @@
+"""Pressure Poisson equation (eq. 6): assembly in CSR form and pinning of isolated groups.
+
+The Poisson equations of the MPS step (eq. 6) and of the sub-flow field (eq. 10) share this
+assembly.  With the Laplacian model eq. (3), ``coef = 2d / (lambda n0)``, a row of the system reads
+
+    coef * sum_j w_ij (P_i - P_j) + (rho * compressibility / dt^2) * P_i = rhs_i
+
+for every *unknown* particle ``i`` (fluid or wall, not on the free surface).  Dummy particles take
+no part (they are neither unknowns nor Dirichlet neighbours: a zero normal gradient across the
+dummy layers).  Free-surface particles are Dirichlet, ``P = 0``: they add to the diagonal of their
+unknown neighbours but are not unknowns.  Non-unknown rows are kept as identity rows with a zero
+right-hand side, so the system has one row per particle and warm starts need no index map.
+
+Singularity: a group of unknowns with no Dirichlet neighbour (for example a closed pocket of fluid
+with no free surface) makes a singular block when the compressibility term is zero.  The
+compressibility term (default 0.45e-9 1/Pa, the Koshizuka-lab sample code; water is 4.6e-10 1/Pa)
+makes every row strictly diagonally dominant and removes the problem; when it is switched off,
+:func:`pin_isolated_groups` finds such groups (union-find over the matrix graph) and makes the first
+particle of each a Dirichlet particle, which fixes the free additive constant of its pressure.
+
+The row format (``diag, start, row_len, col, val``) is the one every solver of
+:mod:`solver.pressure.linsolve` takes: row ``i`` has the diagonal ``diag[i]`` and the
+off-diagonal entries ``col/val[start[i] : start[i] + row_len[i]]``.
+"""
+
+import numba
+import numpy as np
+from numba import prange
+
+from solver.kinds import DUMMY
+
+
+@numba.njit(parallel=True, cache=True)
+def assemble_poisson(
+    position, kind, unknown, start, index, re, coef, diagonal_shift, diag, row_len, col, val
+):
+    """CSR rows of ``-laplacian(P) + shift * P`` (eq. 3) for the unknowns; identity elsewhere.
+
+    ``col``/``val`` have the capacity of the neighbour list: row ``i`` uses the slots
+    ``start[i] .. start[i] + row_len[i]``.
+    """
+    re2 = re * re
+    for i in prange(position.shape[0]):
+        row_len[i] = 0
+        if not unknown[i]:
+            diag[i] = 1.0
+            continue
+        xi = position[i, 0]
+        yi = position[i, 1]
+        d = diagonal_shift
+        m = start[i]
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            if kind[j] == DUMMY:
+                continue
+            dx = position[j, 0] - xi
+            dy = position[j, 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 >= re2 or r2 <= 0.0:  # weight(r, re) == 0
+                continue
+            a = coef * (re / np.sqrt(r2) - 1.0)
+            d += a
+            if unknown[j]:
+                col[m] = j
+                val[m] = -a
+                m += 1
+        diag[i] = d
+        row_len[i] = m - start[i]
+
+
+@numba.njit(cache=True)
+def _find(parent, i):
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@numba.njit(cache=True)
+def pin_isolated_groups(unknown, diag, start, row_len, col, val):
+    """Make one particle Dirichlet in every group of unknowns without a Dirichlet neighbour.
+
+    A row touches a Dirichlet particle exactly when its diagonal exceeds the sum of its
+    off-diagonal magnitudes.  Returns the number of groups pinned (0 when none were singular).
+    """
+    n = unknown.shape[0]
+    parent = np.arange(n)
+    for i in range(n):
+        if not unknown[i]:
+            continue
+        for k in range(start[i], start[i] + row_len[i]):
+            a = _find(parent, i)
+            b = _find(parent, col[k])
+            if a != b:
+                parent[max(a, b)] = min(a, b)
+    anchored = np.zeros(n, np.bool_)
+    for i in range(n):
+        if not unknown[i]:
+            continue
+        off = 0.0
+        for k in range(start[i], start[i] + row_len[i]):
+            off -= val[k]
+        if diag[i] > off * (1.0 + 1e-12):
+            anchored[_find(parent, i)] = True
+    pinned = 0
+    for i in range(n):
+        if unknown[i] and _find(parent, i) == i and not anchored[i]:
+            # i is the lowest index of its group: it becomes the group's pressure reference
+            unknown[i] = False
+            pinned += 1
+    return pinned

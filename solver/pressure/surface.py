@@ -1,0 +1,30 @@
+"""Free-surface detection for the pressure Poisson equation (eq. 6).
+
+A particle whose number density (eq. 5) falls below ``beta n0`` is on the free surface: a
+Dirichlet particle with ``P = 0`` that is not an unknown of the system (see
+:mod:`solver.pressure.poisson`).
+"""
+
+import numba
+from numba import prange
+
+from solver.kinds import DUMMY
+
+
+@numba.njit(parallel=True, cache=True)
+def free_surface(kind, number_density, n0, beta, out_unknown):
+    """Free-surface detection: Dirichlet where ``n_i < beta n0`` (Koshizuka & Oka 1996).
+
+    ``out_unknown[i]`` is True for fluid and wall particles in the bulk (unknowns of the system).
+    Returns the number of free-surface (Dirichlet) particles among fluid and wall particles.
+    """
+    count = 0
+    for i in prange(kind.shape[0]):
+        if kind[i] == DUMMY:
+            out_unknown[i] = False
+        elif number_density[i] < beta * n0:
+            out_unknown[i] = False
+            count += 1
+        else:
+            out_unknown[i] = True
+    return count
