@@ -1,4 +1,4 @@
-"""The interface of every linear solver of the pressure equation, and the kernels all of them use.
+"""The interface of every linear solver of the pressure equation (eq. 6), and their shared kernels.
 
 A solver is made for systems of ``n`` rows (``Solver(n)`` allocates its scratch arrays), takes a
 system assembled by :func:`solver.pressure.poisson.assemble_poisson` in :meth:`LinearSolver.setup`
