@@ -101,15 +101,15 @@ def _axis_points(extent, l0, layers, fit=False):
 
 def _grid(tank, l0, layers, fit):
     """Lattice points ``(x, y, layer, side_y)`` of the tank with ``layers`` solid layers around."""
-    xs, x_layer, _ = _axis_points(tank["length"], l0, layers, fit)
-    ys, y_layer, y_side = _axis_points(tank["height"], l0, layers, fit)
+    xs, x_layer, _ = _axis_points(tank.length, l0, layers, fit)
+    ys, y_layer, y_side = _axis_points(tank.height, l0, layers, fit)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     lx, ly = np.meshgrid(x_layer, y_layer, indexing="ij")
     _, side_y = np.meshgrid(x_layer, y_side, indexing="ij")
     return gx, gy, np.maximum(lx, ly), side_y
 
 
-def build_particles(scene):
+def build_particles(config):
     """Initial positions and kinds of all particles of a resolved scene.
 
     Returns ``(position (N, 2), kind (N,) int8)``: fluid particles at the lattice points inside any
@@ -119,33 +119,33 @@ def build_particles(scene):
     uniform random vector of at most that many l0 per coordinate (``fluid.seed``), so that runs
     which differ only in it are independent realizations of a chaotic flow.
     """
-    tank = scene["tank"]
-    l0 = scene["resolution"]["l0"]
-    layers = tank["wall_layers"] + tank["dummy_layers"]
+    tank = config.tank
+    l0 = config.resolution.l0
+    layers = tank.wall_layers + tank.dummy_layers
     # the fluid lattice, and the wall lattice (the same unless tank.wall_fit spaces it out)
     fx, fy, f_layer, _ = _grid(tank, l0, 0, fit=False)
     fluid = np.zeros(fx.shape, bool)
-    for block in scene["fluid"]["blocks"]:
-        fluid |= (fx > block["x0"]) & (fx < block["x1"]) & (fy > block["y0"]) & (fy < block["y1"])
+    for block in config.fluid.blocks:
+        fluid |= (fx > block.x0) & (fx < block.x1) & (fy > block.y0) & (fy < block.y1)
     fluid &= f_layer < 0
 
-    sx, sy, layer, side_y = _grid(tank, l0, layers, fit=tank["wall_fit"])
+    sx, sy, layer, side_y = _grid(tank, l0, layers, fit=tank.wall_fit)
     solid = layer >= 0
-    if not tank["roof"]:
+    if not tank.roof:
         # open tank: no roof layers, side walls end at the tank height
         solid &= side_y <= 0
-    wall = solid & (layer < tank["wall_layers"])
-    dummy = solid & (layer >= tank["wall_layers"])
+    wall = solid & (layer < tank.wall_layers)
+    dummy = solid & (layer >= tank.wall_layers)
 
     position = np.concatenate(
         [np.column_stack([fx[fluid], fy[fluid]])]
         + [np.column_stack([sx[mask], sy[mask]]) for mask in (wall, dummy)]
     )
     n_fluid = int(fluid.sum())
-    amplitude = scene["fluid"]["perturbation"] * l0
+    amplitude = config.fluid.perturbation * l0
     if amplitude > 0.0:
         # fluid particles come first; at most 0.1 l0, so none reaches a wall layer
-        rng = np.random.default_rng(scene["fluid"]["seed"])
+        rng = np.random.default_rng(config.fluid.seed)
         position[:n_fluid] += rng.uniform(-amplitude, amplitude, (n_fluid, 2))
     kind = np.concatenate(
         [
@@ -157,17 +157,17 @@ def build_particles(scene):
     return np.ascontiguousarray(position), kind
 
 
-def tank_bounds(scene):
+def tank_bounds(config):
     """Outer edge of the wall envelope ``(xmin, xmax, ymin, ymax)``: beyond it a particle has left.
 
     An open tank has no roof: the upper bound is then the tank height plus its length and height
     (room for a splash to rise and fall back).
     """
-    tank = scene["tank"]
-    l0 = scene["resolution"]["l0"]
-    margin = (tank["wall_layers"] + tank["dummy_layers"]) * l0
-    top = tank["height"] + margin if tank["roof"] else 2.0 * tank["height"] + tank["length"]
-    return -margin, tank["length"] + margin, -margin, top
+    tank = config.tank
+    l0 = config.resolution.l0
+    margin = (tank.wall_layers + tank.dummy_layers) * l0
+    top = tank.height + margin if tank.roof else 2.0 * tank.height + tank.length
+    return -margin, tank.length + margin, -margin, top
 
 
 # -- schema pieces of the scene (solver.scene assembles them) ------------------------------

@@ -11,6 +11,7 @@ import numpy as np
 import xarray as xr
 
 import solver
+from solver.config import resolve
 
 TIMERS = ("neighbours", "explicit", "pressure_assembly", "pressure_solve", "subflow", "output")
 
@@ -88,19 +89,22 @@ def git_revision():
 class Recorder:
     """Preallocated buffers for the output samples and snapshots of one run."""
 
-    def __init__(self, scene, n_fluid, method):
-        """Buffers for a run of ``scene`` with ``n_fluid`` fluid particles by ``method`` (a
+    def __init__(self, scene, n_fluid, method, config=None):
+        """Buffers for a run of ``scene`` (the resolved dict; ``config`` its typed form,
+        :func:`solver.config.resolve`) with ``n_fluid`` fluid particles by ``method`` (a
         :class:`solver.methods.base.Method` class or object: its pressure fields, variables and
         diagnostics)."""
         self.scene = scene
-        t = scene["time"]
-        self.n_samples = int(np.floor(t["end"] / t["output_interval"] + 1e-9)) + 1
-        self.interval = t["output_interval"]
-        self.probe_names = list(scene["probes"])
-        self.probe_x = np.array([p["x"] for p in scene["probes"].values()], float)
-        self.probe_y = np.array([p["y"] for p in scene["probes"].values()], float)
-        self.gauge_names = list(scene["gauges"])
-        self.gauge_x = np.array([g["x"] for g in scene["gauges"].values()], float)
+        config = resolve(scene) if config is None else config
+        self.config = config
+        t = config.time
+        self.n_samples = int(np.floor(t.end / t.output_interval + 1e-9)) + 1
+        self.interval = t.output_interval
+        self.probe_names = list(config.probes)
+        self.probe_x = np.array([p.x for p in config.probes.values()], float)
+        self.probe_y = np.array([p.y for p in config.probes.values()], float)
+        self.gauge_names = list(config.gauges)
+        self.gauge_x = np.array([g.x for g in config.gauges.values()], float)
         ns, npr, ng = self.n_samples, len(self.probe_names), len(self.gauge_names)
         self.fields = method.fields
         self.variables = {**VARIABLES, **method.variables}
@@ -108,10 +112,8 @@ class Recorder:
         # one series per pressure field of the method, the method's own first
         self.probe_series = {f.probe_variable: np.full((ns, npr), np.nan) for f in self.fields}
         self.water_level = np.full((ns, ng), np.nan)
-        self.surge_front = np.full(ns, np.nan) if scene["outputs"]["surge_front"] else None
-        self.wall_x = (
-            np.array([0.0, scene["tank"]["length"]]) if scene["outputs"]["wall_forces"] else None
-        )
+        self.surge_front = np.full(ns, np.nan) if config.outputs.surge_front else None
+        self.wall_x = np.array([0.0, config.tank.length]) if config.outputs.wall_forces else None
         # per sample: one row per pressure field; columns the force on each wall, then the
         # momentum of the velocity field that pressure acts on
         self.forces = (
@@ -137,7 +139,7 @@ class Recorder:
         self.removed = np.zeros(ns, np.int64)
         self.steps = np.zeros(ns, np.int64)
         self.n_fluid = n_fluid
-        self.snapshot_times = np.array(sorted(scene["snapshots"]), float)
+        self.snapshot_times = np.array(sorted(config.snapshots), float)
         nsnap = len(self.snapshot_times)
         self.snapshot_taken_at = np.full(nsnap, np.nan)
         snapshot_names = ["particle_" + name for name in ("x", "y", "u", "v")]
@@ -169,15 +171,15 @@ class Recorder:
     ):
         self.samples = samples
         self.snapshots_taken = snapshots
-        sc = self.scene
+        sc = self.config
         self.attrs = {
             "title": f"MPS run of scene {sc['name']}",
             "Conventions": "CF-1.10",
-            "scene": sc["name"],
-            "method": sc["method"],
-            "l0": sc["resolution"]["l0"],
+            "scene": sc.name,
+            "method": sc.method,
+            "l0": sc.resolution.l0,
             "l0_units": "m",
-            "scene_json": json.dumps(sc, sort_keys=True),
+            "scene_json": json.dumps(self.scene, sort_keys=True),
             "solver_version": f"{solver.__version__}+{git_revision()}",
             "numba_threads": int(numba.get_num_threads()),
             "steps": int(steps),
@@ -185,8 +187,8 @@ class Recorder:
             "status": status,
             "particles": int(particles),
             "fluid_particles": int(self.n_fluid),
-            "left_tank": sc["guards"]["left_tank"],
-            "wall_surface_condition": sc["walls"]["surface_condition"],
+            "left_tank": sc.guards.left_tank,
+            "wall_surface_condition": sc.walls.surface_condition,
             "removed_particles": int(removed),
             "neighbour_rebuilds": int(rebuilds),
             "particle_steps_per_s": float(particles * steps / wall_time) if wall_time > 0 else 0.0,

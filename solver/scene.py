@@ -21,8 +21,9 @@ from solver.geometry import FLUID_SCHEMA, RESOLUTION_SCHEMA, TANK_SCHEMA
 from solver.guards import GUARDS_SCHEMA
 from solver.methods import METHODS
 from solver.motion import MOTIONS, motion_schema, read_table
+from solver.pressure.linsolve import SOLVER_SCHEMA
 from solver.probes import DIAGNOSTICS_SCHEMA, GAUGES_SCHEMA, OUTPUTS_SCHEMA, PROBES_SCHEMA
-from solver.schema import ConfigError, enum, integer, mapping, number, validate
+from solver.schema import ConfigError, enum, mapping, number, validate
 from solver.walls import WALLS_SCHEMA
 
 __all__ = [
@@ -105,39 +106,7 @@ SCENE_SCHEMA: dict[str, Any] = mapping(
         "motion": motion_schema(),
         **_method_sections(),
         "walls": WALLS_SCHEMA,
-        "pressure_solver": mapping(
-            "Pressure Poisson solver.",
-            {
-                "method": enum(
-                    "Linear solver (see solver.pressure.SOLVERS); chosen by measurement "
-                    "(python -m solver bench --solvers). deflated_cg: Jacobi-PCG deflated by "
-                    "an aggregation coarse space (Saad, Yeung, Erhel & Guyomarc'h 2000), about "
-                    "10x fewer iterations than jacobi_cg at l0 = 2 mm and 3-4x less time per "
-                    "step; jacobi_cg: Jacobi-preconditioned CG; sgs_cg: CG with a symmetric "
-                    "Gauss-Seidel preconditioner; amg_cg: CG with a pyamg smoothed-aggregation "
-                    "V-cycle; direct: SuperLU sparse factorisation.",
-                    ["deflated_cg", "jacobi_cg", "sgs_cg", "amg_cg", "direct"],
-                    "deflated_cg",
-                ),
-                "tolerance": number(
-                    "Relative residual tolerance, checked against its effect on P1 (python -m "
-                    "solver bench --solvers): re-solving every step of the 4 mm dam-break "
-                    "impact at 1e-8 instead of 1e-10 changes P1 by under 0.0001 % of its peak "
-                    "(1e-4: 0.013 %, 1e-3: 0.09 %, 1e-2: 1.5 %; the criterion is 0.5 %). "
-                    "1e-4 would halve the iterations (still water: 15.3 -> 7.0 per step) but is "
-                    "not the default: the peak-timing baselines reproduce only bit for bit, and "
-                    "1e-4 moves a quick-study peak beyond its tolerance, as 2 threads instead "
-                    "of 1 or a 1e-6 l0 start perturbation do (see README, Performance).",
-                    exclusiveMinimum=0,
-                    exclusiveMaximum=1,
-                    default=1.0e-8,
-                ),
-                "max_iterations": integer(
-                    "Iteration limit; project default.", minimum=1, default=5000
-                ),
-            },
-            default={},
-        ),
+        "pressure_solver": mapping("Pressure Poisson solver.", SOLVER_SCHEMA, default={}),
         "diagnostics": DIAGNOSTICS_SCHEMA,
         "guards": GUARDS_SCHEMA,
     },

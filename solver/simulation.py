@@ -20,6 +20,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from solver import guards, output, probes
+from solver.config import resolve
 from solver.geometry import build_particles, lattice_constants, tank_bounds
 from solver.kinds import DUMMY, FLUID, OUT
 from solver.memory import check_memory
@@ -60,30 +61,31 @@ class Simulation:
     def __init__(self, scene, memory_limit=None):
         """``memory_limit`` in bytes (None: what the machine has free), see solver.memory."""
         check_memory(scene, memory_limit)
-        self.scene = scene
-        self.l0 = l0 = scene["resolution"]["l0"]
-        m = scene["mps"]
+        self.scene = scene  # the resolved dict: scene_json, the run's attributes
+        self.config = config = resolve(scene)  # what the wrappers read
+        self.l0 = l0 = config.resolution.l0
+        m = config.mps
         self.lattice = lattice_constants(
-            l0, m["re_number_density"] * l0, m["re_gradient"] * l0, m["re_laplacian"] * l0
+            l0, m.re_number_density * l0, m.re_gradient * l0, m.re_laplacian * l0
         )
-        self.density = scene["fluid"]["density"]
-        self.viscosity = scene["fluid"]["viscosity"]
-        self.motion = make_motion(scene["motion"], scene["gravity"])
-        self.skin = m["neighbour_skin"] * l0
+        self.density = config.fluid.density
+        self.viscosity = config.fluid.viscosity
+        self.motion = make_motion(config.motion, config.gravity)
+        self.skin = m.neighbour_skin * l0
         self.list_radius = (
             max(self.lattice.re_number_density, self.lattice.re_gradient, self.lattice.re_laplacian)
             + self.skin
         )
         self.dt_max, self.dt_min = time_step_limits(scene)
         speed_ref = self.speed_ref = reference_speed(scene)
-        self.speed_cap = scene["time"]["cfl"] * l0 / self.dt_min
-        self.max_speed = scene["guards"]["max_speed"] or 2.0 * max(self.speed_cap, speed_ref)
+        self.speed_cap = config.time.cfl * l0 / self.dt_min
+        self.max_speed = config.guards.max_speed or 2.0 * max(self.speed_cap, speed_ref)
         self.p_bound = guards.pressure_bound(
-            scene["fluid"]["density"], self.max_speed, scene["gravity"], scene["tank"]["height"]
+            config.fluid.density, self.max_speed, config.gravity, config.tank.height
         )
-        self.bounds = tank_bounds(scene)
+        self.bounds = tank_bounds(config)
 
-        position, kind = build_particles(scene)
+        position, kind = build_particles(config)
         n = position.shape[0]
         self.position = position
         self.kind = kind
@@ -95,7 +97,7 @@ class Simulation:
         self.mass = self.density * l0**DIM
         self.permuted = ["position", "velocity", "pressure", "kind", "particle_id", "not_dummy"]
         # the method's state (nothing of the sub-flow is allocated for the original method)
-        self.method = method_class(scene["method"])(self)
+        self.method = method_class(config.method)(self)
         self.rebuilds = 0
         self.wall_corrected = 0  # fluid particles beyond the wall surface since the last sample
         self.wall_penetration = 0.0  # the deepest of them (m)
@@ -138,7 +140,7 @@ class Simulation:
         """Time step for a fluid whose fastest particle moves at ``vmax``."""
         dt = self.dt_max
         if vmax > 0.0:
-            dt = min(dt, self.scene["time"]["cfl"] * self.l0 / vmax)
+            dt = min(dt, self.config.time.cfl * self.l0 / vmax)
         if self.viscosity > 0.0:
             dt = min(dt, 0.2 * self.l0**2 / self.viscosity)
         return max(dt, self.dt_min)
@@ -158,7 +160,7 @@ class Simulation:
                 field,
                 self.probe_x,
                 self.probe_y,
-                self.scene["diagnostics"]["probe_radius"] * self.l0,
+                self.config.diagnostics.probe_radius * self.l0,
                 row,
             )
 
@@ -179,33 +181,33 @@ class Simulation:
                 self.kind,
                 field,
                 wall_x,
-                self.scene["tank"]["height"],
+                self.config.tank.height,
                 self.l0,
-                self.scene["diagnostics"]["probe_radius"] * self.l0,
+                self.config.diagnostics.probe_radius * self.l0,
                 row[:walls],
             )
             row[walls] = momentum
 
     def measure(self, recorder, k, dt, iterations):
         """Gauges and diagnostics of output sample ``k`` from the current state."""
-        sc = self.scene
-        diag = sc["diagnostics"]
+        sc = self.config
+        diag = sc.diagnostics
         if recorder.gauge_x.shape[0]:
             probes.water_level(
                 self.position,
                 self.kind,
                 recorder.gauge_x,
-                diag["gauge_halfwidth"] * self.l0,
-                diag["gap"] * self.l0,
+                diag.gauge_halfwidth * self.l0,
+                diag.gap * self.l0,
                 self.l0,
                 recorder.water_level[k],
             )
         if recorder.surge_front is not None:
             recorder.surge_front[k] = probes.surge_front(
-                self.position, self.kind, diag["gap"] * self.l0, diag["gap"] * self.l0, self.l0
+                self.position, self.kind, diag.gap * self.l0, diag.gap * self.l0, self.l0
             )
         kinetic, potential = probes.energies(
-            self.position, self.velocity, self.kind, self.mass, sc["gravity"]
+            self.position, self.velocity, self.kind, self.mass, sc.gravity
         )
         fluid = self.kind == FLUID
         speed = np.hypot(self.velocity[fluid, 0], self.velocity[fluid, 1])
@@ -251,8 +253,8 @@ class Simulation:
     # -- the loop ----------------------------------------------------------------------------
     def _start(self):
         """Loop state at t = 0: eq. (6) at rest, so that sample 0 is a solved state."""
-        sc = self.scene
-        recorder = output.Recorder(sc, self.n_fluid, self.method)
+        sc = self.config
+        recorder = output.Recorder(self.scene, self.n_fluid, self.method, sc)
         recorder.motion = self.motion
         self.probe_x, self.probe_y = recorder.probe_x, recorder.probe_y
         loop = SimpleNamespace(
@@ -281,7 +283,7 @@ class Simulation:
             self.force_values(recorder.wall_x, loop.forces_previous)
             recorder.record_forces(0, loop.forces_previous)
         self.measure(recorder, 0, dt, 0)
-        eps = 1e-9 * sc["time"]["output_interval"]
+        eps = 1e-9 * sc.time.output_interval
         times = recorder.snapshot_times
         while loop.next_snapshot < len(times) and times[loop.next_snapshot] <= eps:
             self.snapshot(recorder, loop.next_snapshot, 0.0)
@@ -308,9 +310,9 @@ class Simulation:
         loop = self.loop
         recorder = loop.recorder
         timers = loop.timers
-        sc = self.scene
-        t_end = sc["time"]["end"]
-        interval = sc["time"]["output_interval"]
+        sc = self.config
+        t_end = sc.time.end
+        interval = sc.time.output_interval
         snapshot_times = recorder.snapshot_times
         eps = 1e-9 * interval
         started = wallclock.perf_counter()
@@ -323,7 +325,7 @@ class Simulation:
             loop.steps += 1
             loop.steps_since += 1
             loop.iterations_since += iterations
-            if sc["guards"]["left_tank"] == "remove":
+            if sc.guards.left_tank == "remove":
                 removed = guards.remove_escaped(
                     self.position, self.velocity, self.kind, *self.bounds, *self.park
                 )

@@ -41,14 +41,16 @@ def _realization():
     if not REALIZATION:
         yield
         return
+    import dataclasses
+
     import solver.simulation
     from solver.geometry import build_particles
 
-    def member_particles(scene):
-        fluid = scene["fluid"]
-        if fluid["perturbation"] == 0.0:
-            fluid = {**fluid, "perturbation": MEMBER_PERTURBATION, "seed": REALIZATION}
-        return build_particles({**scene, "fluid": fluid})
+    def member_particles(config):
+        fluid = config.fluid
+        if fluid.perturbation == 0.0:
+            fluid = dataclasses.replace(fluid, perturbation=MEMBER_PERTURBATION, seed=REALIZATION)
+        return build_particles(dataclasses.replace(config, fluid=fluid))
 
     solver.simulation.build_particles = member_particles
     yield

@@ -3,9 +3,18 @@
 import numpy as np
 import pytest
 
-from solver.geometry import build_particles, tank_bounds
+from solver import geometry
+from solver.config import resolve
 from solver.kinds import DUMMY, FLUID, WALL
 from solver.scene import load_scene
+
+
+def build_particles(scene):
+    return geometry.build_particles(resolve(scene))
+
+
+def tank_bounds(scene):
+    return geometry.tank_bounds(resolve(scene))
 
 
 def _scene(fluid=None, **tank):

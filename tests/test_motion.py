@@ -99,3 +99,17 @@ def test_builtin_sloshing_scenes(period):
     assert scene["time"]["end"] == pytest.approx(18 * float(period))
     assert len(scene["snapshots"]) == 8
     assert scene["probes"]["P1_right"] == {"x": 0.6, "y": 0.05}
+
+
+def test_the_motion_schema_is_made_from_the_kinds():
+    from solver.motion import MOTIONS, Motion
+    from solver.scene import SCENE_SCHEMA
+
+    motion = SCENE_SCHEMA["properties"]["motion"]
+    assert motion["properties"]["kind"]["enum"] == list(MOTIONS)
+    for kind, cls in MOTIONS.items():
+        assert issubclass(cls, Motion) and cls.kind == kind
+        assert set(cls.parameters) <= set(motion["properties"])
+    # a parameter of another kind is refused for this one
+    with pytest.raises(ConfigError, match="not a parameter of motion kind 'sway'"):
+        load_scene("sloshing_T1.3", ["motion.file=x.csv"])

@@ -17,6 +17,7 @@ import numpy as np
 from solver import mps, pressure, walls
 from solver.methods.base import Method, PressureField, SolveReport
 from solver.operators import DIM, number_density
+from solver.pressure.sources import SOURCE_SCHEMA
 from solver.schema import boolean, enum, mapping, number
 
 KO1996 = "Koshizuka & Oka (1996, Nucl. Sci. Eng. 123)"
@@ -55,6 +56,7 @@ MPS_SCHEMA = mapping(
             maximum=1,
             default=0.2,
         ),
+        "source": SOURCE_SCHEMA,
         "compressibility": number(
             f"Artificial compressibility (1/Pa); {MPS_BOOK}.",
             minimum=0,
@@ -122,13 +124,13 @@ class OriginalMethod(Method):
     def __init__(self, sim):
         super().__init__(sim)
         n = sim.position.shape[0]
-        scene = sim.scene
+        scene = sim.config
         self.number_density = np.zeros(n)
         self.unknown = np.zeros(n, np.bool_)
         self.scratch = np.zeros((n, 2))
         self.body_force = np.zeros((n, 2))  # per unit mass, of the current step (motion)
         # the Poisson matrix in row format and its solver (work space allocated once)
-        self.poisson = pressure.make_solver(scene["pressure_solver"]["method"], n)
+        self.poisson = pressure.make_solver(scene.pressure_solver.method, n)
         self.diag = np.zeros(n)
         self.row_len = np.zeros(n, np.int64)
         self.rhs = np.zeros(n)
@@ -162,8 +164,8 @@ class OriginalMethod(Method):
         """
         sim = self.sim
         lat = sim.lattice
-        m = sim.scene["mps"]
-        ps = sim.scene["pressure_solver"]
+        m = sim.config.mps
+        ps = sim.config.pressure_solver
         t0 = wallclock.perf_counter()
         number_density(
             sim.position,
@@ -174,10 +176,10 @@ class OriginalMethod(Method):
             self.number_density,
         )
         self.n_surface = pressure.free_surface(
-            sim.kind, self.number_density, lat.n0_number_density, m["surface_beta"], self.unknown
+            sim.kind, self.number_density, lat.n0_number_density, m.surface_beta, self.unknown
         )
         coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
-        shift = sim.density * m["compressibility"] / dt**2
+        shift = sim.density * m.compressibility / dt**2
         pressure.assemble_poisson(
             sim.position,
             sim.kind,
@@ -196,21 +198,21 @@ class OriginalMethod(Method):
             pressure.pin_isolated_groups(
                 self.unknown, self.diag, sim.start, self.row_len, self.col, self.val
             )
-        pressure.mps_source(
+        pressure.source_term(m.source)(
             self.number_density,
             self.unknown,
             lat.n0_number_density,
             sim.density,
             dt,
-            m["relaxation"],
+            m.relaxation,
             self.rhs,
         )
         self.poisson.setup(self.diag, sim.start, self.row_len, self.col, self.val, self.unknown)
         t1 = wallclock.perf_counter()
         self.iterations, self.residual = self.poisson.solve(
-            self.rhs, sim.pressure, ps["tolerance"], ps["max_iterations"]
+            self.rhs, sim.pressure, ps.tolerance, ps.max_iterations
         )
-        if m["clip_negative_pressure"]:
+        if m.clip_negative_pressure:
             np.maximum(sim.pressure, 0.0, out=sim.pressure)
         t2 = wallclock.perf_counter()
         timers["pressure_assembly"] += t1 - t0
@@ -227,8 +229,8 @@ class OriginalMethod(Method):
         """
         sim = self.sim
         lat = sim.lattice
-        m = sim.scene["mps"]
-        c = sim.scene["collision"]
+        m = sim.config.mps
+        c = sim.config.collision
         t0 = wallclock.perf_counter()
         sim.motion.body_force(t, sim.position, sim.velocity, self.body_force)
         mps.explicit_step(
@@ -244,15 +246,15 @@ class OriginalMethod(Method):
             dt,
             self.scratch,
         )
-        if c["enabled"]:
+        if c.enabled:
             self.n_collided = mps.collide(
                 sim.position,
                 sim.velocity,
                 sim.kind,
                 sim.start,
                 sim.index,
-                c["distance"] * sim.l0,
-                c["restitution"],
+                c.distance * sim.l0,
+                c.restitution,
                 dt,
                 self.scratch,
             )
@@ -270,22 +272,22 @@ class OriginalMethod(Method):
             sim.index,
             lat.re_gradient,
             lat.n0_gradient,
-            m["gradient_normalisation"] == "local",
-            m["gradient_minimum_pressure"],
+            m.gradient_normalisation == "local",
+            m.gradient_minimum_pressure,
             sim.density,
             dt,
             self.scratch,
         )
-        tank = sim.scene["tank"]
+        tank = sim.config.tank
         beyond, depth = walls.wall_surface(
             sim.position,
             sim.velocity,
             sim.kind,
-            tank["length"],
-            tank["height"],
-            tank["roof"],
-            (tank["wall_layers"] + tank["dummy_layers"]) * sim.l0,
-            sim.scene["walls"]["surface_condition"] == "no_penetration",
+            tank.length,
+            tank.height,
+            tank.roof,
+            (tank.wall_layers + tank.dummy_layers) * sim.l0,
+            sim.config.walls.surface_condition == "no_penetration",
         )
         sim.wall_corrected += beyond
         sim.wall_penetration = max(sim.wall_penetration, depth)
@@ -302,7 +304,7 @@ class OriginalMethod(Method):
         return ((self.sim.pressure, self.sim.velocity),)
 
     def solves(self):
-        tolerance = self.sim.scene["pressure_solver"]["tolerance"]
+        tolerance = self.sim.config.pressure_solver.tolerance
         return (SolveReport("pressure", self.residual, self.iterations, tolerance),)
 
     def free_surface_particles(self):

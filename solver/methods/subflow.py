@@ -222,7 +222,7 @@ class SubflowMethod(OriginalMethod):
     def __init__(self, sim):
         super().__init__(sim)
         n = sim.position.shape[0]
-        sf = sim.scene["subflow"]
+        sf = sim.config.subflow
         self.velocity_ale = np.zeros((n, 2))  # u_ALE = u = 0 at t = 0
         self.pressure_ale = np.zeros(n)
         self.position_start = np.zeros((n, 2))  # r^n of the current step
@@ -231,7 +231,7 @@ class SubflowMethod(OriginalMethod):
         self.rhs_ale = np.zeros(n)
         self.surface_band = np.zeros(n, np.bool_)  # marked by subflow.pressure_system
         self.unknown_ale = np.zeros(n, np.bool_)
-        if sf["relaxation"] == "smoothed":
+        if sf.relaxation == "smoothed":
             # scratch of subflow.relax_towards_smoothed_particles: <u>_i, and no particle left
             # out of the mean but the non-fluid ones
             self.smoothed_velocity = np.zeros((n, 2))
@@ -241,9 +241,9 @@ class SubflowMethod(OriginalMethod):
         self.subflow_iterations_since = 0  # summed over the steps since the last sample
         self.subflow_resets = 0
         self.subflow_residual = 0.0
-        tolerance = sf["tolerance"]
+        tolerance = sf.tolerance
         self.subflow_tolerance = (
-            sim.scene["pressure_solver"]["tolerance"] if tolerance is None else tolerance
+            sim.config.pressure_solver.tolerance if tolerance is None else tolerance
         )
 
     def step(self, t, dt, timers):
@@ -268,18 +268,18 @@ class SubflowMethod(OriginalMethod):
         """
         sim = self.sim
         lat = sim.lattice
-        sf = sim.scene["subflow"]
-        ps = sim.scene["pressure_solver"]
+        sf = sim.config.subflow
+        ps = sim.config.pressure_solver
         self.steps_done += 1
-        if sf["resync_interval"] and self.steps_done % sf["resync_interval"] == 0:
+        if sf.resync_interval and self.steps_done % sf.resync_interval == 0:
             self.velocity_ale[:] = self.velocity_start
-        if sf["relaxation_time"] > 0.0:
-            factor = min(dt / sf["relaxation_time"], 1.0)
-            if sf["relaxation"] == "velocity":
+        if sf.relaxation_time > 0.0:
+            factor = min(dt / sf.relaxation_time, 1.0)
+            if sf.relaxation == "velocity":
                 subflow.relax_towards_particles(
                     self.velocity_ale, self.velocity_start, sim.kind, factor
                 )
-            elif sf["relaxation"] == "momentum":
+            elif sf.relaxation == "momentum":
                 subflow.relax_mean_towards_particles(
                     self.velocity_ale, self.velocity_start, sim.kind, factor
                 )
@@ -296,28 +296,28 @@ class SubflowMethod(OriginalMethod):
                     factor,
                     self.smoothed_velocity,
                 )
-        node_velocity = sim.velocity if sf["node_velocity"] == "new" else self.velocity_start
+        node_velocity = sim.velocity if sf.node_velocity == "new" else self.velocity_start
         unknown = self.unknown
-        if sf["surface_set"] == "open":
+        if sf.surface_set == "open":
             unknown = self.unknown_ale
             self.holes_filled = subflow.surface_set(
                 self.position_start,
                 sim.kind,
                 self.unknown,
                 self.number_density,
-                sf["hole_density"] * lat.n0_number_density,
+                sf.hole_density * lat.n0_number_density,
                 sim.start,
                 sim.index,
                 lat.re_gradient,
-                np.cos(np.radians(sf["surface_cone"])),
+                np.cos(np.radians(sf.surface_cone)),
                 unknown,
             )
         coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
-        compressible = sf["sound_speed"] > 0.0 and not first
+        compressible = sf.sound_speed > 0.0 and not first
         if compressible:
-            shift = 1.0 / (sf["sound_speed"] * dt) ** 2  # rho kappa / dt^2, kappa = 1/(rho c^2)
+            shift = 1.0 / (sf.sound_speed * dt) ** 2  # rho kappa / dt^2, kappa = 1/(rho c^2)
         else:
-            shift = sim.density * sim.scene["mps"]["compressibility"] / dt**2
+            shift = sim.density * sim.config.mps.compressibility / dt**2
         subflow.predict(
             self.position_start,
             self.velocity_ale,
@@ -331,7 +331,7 @@ class SubflowMethod(OriginalMethod):
             sim.viscosity,
             self.body_force,
             dt,
-            sf["convection"],
+            sf.convection,
             self.velocity_star_ale,
         )
         # the MPS solve of this step is done and nothing reads its matrix again, so eq. (10) is
@@ -347,11 +347,11 @@ class SubflowMethod(OriginalMethod):
             sim.index,
             lat.re_gradient,
             lat.n0_gradient,
-            sf["normalisation"] == "local",
-            sf["operators"] == "corrected",
+            sf.normalisation == "local",
+            sf.operators == "corrected",
             sim.density,
             dt,
-            sf["surface_asymmetry"],
+            sf.surface_asymmetry,
             lat.re_laplacian,
             coef,
             shift,
@@ -370,9 +370,9 @@ class SubflowMethod(OriginalMethod):
             self.diag, sim.start, self.row_len, self.col, self.val, unknown, keep_coarse_space=True
         )
         self.subflow_iterations, self.subflow_residual = self.poisson.solve(
-            self.rhs_ale, self.pressure_ale, self.subflow_tolerance, ps["max_iterations"]
+            self.rhs_ale, self.pressure_ale, self.subflow_tolerance, ps.max_iterations
         )
-        if sf["clip_negative_pressure"]:
+        if sf.clip_negative_pressure:
             np.maximum(self.pressure_ale, 0.0, out=self.pressure_ale)
         subflow.project(
             self.position_start,
@@ -383,16 +383,16 @@ class SubflowMethod(OriginalMethod):
             sim.index,
             lat.re_gradient,
             lat.n0_gradient,
-            sf["normalisation"] == "local",
-            sf["gradient_minimum_pressure"],
-            sf["operators"] == "corrected",
+            sf.normalisation == "local",
+            sf.gradient_minimum_pressure,
+            sf.operators == "corrected",
             sim.density,
             dt,
             self.velocity_ale,
         )
-        if sf["surface_velocity"] != "free":
+        if sf.surface_velocity != "free":
             band = self.surface_band
-            if sf["surface_velocity"] == "particle":
+            if sf.surface_velocity == "particle":
                 self.velocity_ale[band] = sim.velocity[band]
             else:
                 subflow.extrapolate_band(
@@ -405,13 +405,13 @@ class SubflowMethod(OriginalMethod):
                     sim.index,
                     lat.re_laplacian,
                 )
-        if sf["reset_deviation"] > 0.0:
+        if sf.reset_deviation > 0.0:
             self.subflow_resets += subflow.reset_runaways(
                 self.velocity_ale,
                 sim.velocity,
                 sim.kind,
-                sf["reset_deviation"] * sim.speed_ref,
-                sf["reset_criterion"] == "speed",
+                sf.reset_deviation * sim.speed_ref,
+                sf.reset_criterion == "speed",
             )
 
     def field_arrays(self):

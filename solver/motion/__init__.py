@@ -8,6 +8,7 @@ of the scene's ``motion`` mapping built from the kinds' parameters.
 The frame, the body force and how to add a kind: :mod:`solver.motion.base`.
 """
 
+from collections.abc import Mapping
 from typing import Any
 
 from solver.motion.base import Motion, smoothstep
@@ -21,8 +22,15 @@ MOTIONS: dict[str, type[Motion]] = {cls.kind: cls for cls in (NoMotion, Sway, Ta
 
 
 def make_motion(motion, gravity):
-    """The :class:`Motion` of a validated ``motion`` mapping, with gravity ``gravity`` (m/s^2)."""
-    return MOTIONS[motion["kind"]](motion, gravity)
+    """The :class:`Motion` of the scene's ``motion`` (its typed configuration, or a mapping),
+    with gravity ``gravity`` (m/s^2); a parameter left out of a mapping takes its default."""
+    if isinstance(motion, Mapping):
+        cls = MOTIONS[motion["kind"]]
+        values = {key: motion.get(key, sub.get("default")) for key, sub in cls.parameters.items()}
+    else:
+        cls = MOTIONS[motion.kind]
+        values = {key: getattr(motion, key) for key in cls.parameters}
+    return cls(gravity, **values)
 
 
 def motion_schema() -> dict:

@@ -30,8 +30,9 @@ def smoothstep(s):
 
 
 class Motion(ABC):
-    """A horizontal translation of the tank, ``x_tank(t)``; built from the scene's ``motion``
-    mapping (validated) and the gravity (m/s^2)."""
+    """A horizontal translation of the tank, ``x_tank(t)``; built from the gravity (m/s^2) and
+    the kind's parameters as keywords (:func:`solver.motion.make_motion` unpacks the scene's
+    ``motion``)."""
 
     #: the scene's ``motion.kind``
     kind: str = ""
@@ -40,7 +41,7 @@ class Motion(ABC):
     #: the parameters without a default
     required: tuple[str, ...] = ()
 
-    def __init__(self, motion, gravity):
+    def __init__(self, gravity):
         self.gravity = float(gravity)
 
     @abstractmethod

@@ -28,11 +28,11 @@ class Sway(Motion):
     }
     required = ("amplitude", "period")
 
-    def __init__(self, motion, gravity):
-        super().__init__(motion, gravity)
-        self.amplitude = float(motion["amplitude"])
-        self.omega = 2.0 * np.pi / float(motion["period"])
-        self.ramp_time = float(motion["ramp_periods"]) * float(motion["period"])
+    def __init__(self, gravity, amplitude, period, ramp_periods):
+        super().__init__(gravity)
+        self.amplitude = float(amplitude)
+        self.omega = 2.0 * np.pi / float(period)
+        self.ramp_time = float(ramp_periods) * float(period)
 
     def _sway(self, t):
         if self.ramp_time > 0.0:

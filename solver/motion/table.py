@@ -37,11 +37,11 @@ class TableMotion(Motion):
     }
     required = ("file",)
 
-    def __init__(self, motion, gravity):
-        super().__init__(motion, gravity)
+    def __init__(self, gravity, file):
+        super().__init__(gravity)
         from scipy.interpolate import make_interp_spline
 
-        t, x = read_table(motion["file"])
+        t, x = read_table(file)
         self.t0, self.t1, self.x0, self.x1 = t[0], t[-1], x[0], x[-1]
         self.spline = make_interp_spline(t, x, k=5)
         self.spline_acceleration = self.spline.derivative(2)

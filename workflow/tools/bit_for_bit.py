@@ -1,13 +1,15 @@
 """Bit-for-bit comparison of two revisions' results (the behaviour-preserving refactor check).
 
-    python workflow/tools/bit_for_bit.py compare BEFORE_DIR AFTER_DIR
+    python workflow/tools/bit_for_bit.py compare BEFORE_DIR AFTER_DIR [NEW.KEY ...]
     python workflow/tools/bit_for_bit.py scenes OUT_DIR      # a fast set of short runs
-    python workflow/tools/bit_for_bit.py study REV_BEFORE REV_AFTER WORK_DIR
+    python workflow/tools/bit_for_bit.py study REV_BEFORE REV_AFTER WORK_DIR [NEW.KEY ...]
 
 ``compare`` opens every ``*.nc`` under BEFORE_DIR, finds the same relative path under AFTER_DIR
 and compares every variable and coordinate with ``numpy.array_equal`` (NaN equal to NaN); the
 attributes are compared too, except those that are timings or versions (``IGNORED_ATTRS``).
-Exit status 1 if anything differs or a file is missing on either side.
+Exit status 1 if anything differs or a file is missing on either side.  ``NEW.KEY``: scene keys
+that the after revision added with a default that leaves the run unchanged; the ``scene_json``
+attributes are compared with those keys left out of the after scene (they must be there).
 
 ``scenes`` runs a fixed set of short scenes (both methods, every sub-flow relaxation, each
 pressure solver, the three motion kinds, snapshots and wall forces) through ``solver.run`` and
@@ -18,6 +20,7 @@ writes one netCDF per scene: the fast check between refactor steps.
 compares their ``results/`` trees.
 """
 
+import json
 import os
 import subprocess
 import sys
@@ -129,12 +132,34 @@ def _equal(a, b):
     return a.shape == b.shape and np.array_equal(a, b)
 
 
-def _attrs_differ(a, b):
+def _scene_without(text, new_keys):
+    """The scene of a ``scene_json`` attribute without ``new_keys`` (dotted); None if one of
+    them is missing."""
+    scene = json.loads(text)
+    for dotted in new_keys:
+        *parents, last = dotted.split(".")
+        node = scene
+        for part in parents:
+            node = node.get(part, {})
+        if last not in node:
+            return None
+        del node[last]
+    return scene
+
+
+def _attrs_differ(a, b, new_keys=()):
     keys = {k for k in set(a) | set(b) if not _ignored(k)}
-    return sorted(k for k in keys if str(a.get(k)) != str(b.get(k)))
+    differ = []
+    for k in sorted(keys):
+        if k == "scene_json" and new_keys and k in a and k in b:
+            if json.loads(str(a[k])) != _scene_without(str(b[k]), new_keys):
+                differ.append(k)
+        elif str(a.get(k)) != str(b.get(k)):
+            differ.append(k)
+    return differ
 
 
-def compare_files(before, after):
+def compare_files(before, after, new_keys=()):
     """Names of the variables, coordinates and attributes that differ between two files."""
     problems = []
     with xr.open_dataset(before) as x, xr.open_dataset(after) as y:
@@ -145,16 +170,16 @@ def compare_files(before, after):
                 continue
             if not _equal(x[name].values, y[name].values):
                 problems.append(f"{name}: values differ")
-            bad = _attrs_differ(x[name].attrs, y[name].attrs)
+            bad = _attrs_differ(x[name].attrs, y[name].attrs, new_keys)
             if bad:
                 problems.append(f"{name}: attributes {bad} differ")
-        bad = _attrs_differ(x.attrs, y.attrs)
+        bad = _attrs_differ(x.attrs, y.attrs, new_keys)
         if bad:
             problems.append(f"attributes {bad} differ")
     return problems
 
 
-def compare(before_dir, after_dir):
+def compare(before_dir, after_dir, *new_keys):
     before_dir, after_dir = Path(before_dir), Path(after_dir)
     before = {p.relative_to(before_dir) for p in before_dir.rglob("*.nc")}
     after = {p.relative_to(after_dir) for p in after_dir.rglob("*.nc")}
@@ -163,7 +188,7 @@ def compare(before_dir, after_dir):
         print(f"MISSING {rel} ({'after' if rel in before else 'before'} lacks it)")
         failed += 1
     for rel in sorted(before & after):
-        problems = compare_files(before_dir / rel, after_dir / rel)
+        problems = compare_files(before_dir / rel, after_dir / rel, new_keys)
         if problems:
             failed += 1
             print(f"DIFFERS {rel}: " + "; ".join(problems))
@@ -202,7 +227,7 @@ def scenes(out_dir):
     return 0
 
 
-def study(rev_before, rev_after, work_dir):
+def study(rev_before, rev_after, work_dir, *new_keys):
     work_dir = Path(work_dir).resolve()
     repo = Path(__file__).resolve().parents[2]
     for label, rev in (("before", rev_before), ("after", rev_after)):
@@ -215,7 +240,7 @@ def study(rev_before, rev_after, work_dir):
         subprocess.run(
             ["snakemake", "-j2", "--config", "study=quick"], cwd=tree, env=env, check=True
         )
-    return compare(work_dir / "before" / "results", work_dir / "after" / "results")
+    return compare(work_dir / "before" / "results", work_dir / "after" / "results", *new_keys)
 
 
 if __name__ == "__main__":

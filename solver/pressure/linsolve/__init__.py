@@ -58,34 +58,27 @@ SOLVERS = {
     for solver in (JacobiCG, DeflatedCG, SymmetricGaussSeidelCG, AmgCG, DirectLU)
 }
 
-#: JSON-Schema properties of the scene's ``pressure_solver`` mapping (the same content as the
-#: ``pressure_solver`` entry of ``solver.scene.SCENE_SCHEMA``, to be moved here)
+#: JSON-Schema properties of the scene's ``pressure_solver`` mapping (the choice of solver,
+#: tolerance and default by measurement: docs/performance.md)
 SOLVER_SCHEMA = {
     "method": {
         "type": "string",
         "enum": ["deflated_cg", "jacobi_cg", "sgs_cg", "amg_cg", "direct"],
         "description": (
-            "Linear solver (see solver.pressure.SOLVERS); chosen by measurement "
-            "(python -m solver bench --solvers). deflated_cg: Jacobi-PCG deflated by "
-            "an aggregation coarse space (Saad, Yeung, Erhel & Guyomarc'h 2000), about "
-            "10x fewer iterations than jacobi_cg at l0 = 2 mm and 3-4x less time per "
-            "step; jacobi_cg: Jacobi-preconditioned CG; sgs_cg: CG with a symmetric "
-            "Gauss-Seidel preconditioner; amg_cg: CG with a pyamg smoothed-aggregation "
-            "V-cycle; direct: SuperLU sparse factorisation."
+            "Linear solver (solver.pressure.linsolve): deflated_cg, Jacobi-PCG deflated by an "
+            "aggregation coarse space (Saad, Yeung, Erhel & Guyomarc'h 2000); jacobi_cg, "
+            "Jacobi-preconditioned CG; sgs_cg, CG with a symmetric Gauss-Seidel "
+            "preconditioner; amg_cg, CG with a pyamg smoothed-aggregation V-cycle; direct, "
+            "SuperLU. Chosen by measurement (python -m solver bench --solvers, "
+            "docs/performance.md)."
         ),
         "default": "deflated_cg",
     },
     "tolerance": {
         "type": "number",
         "description": (
-            "Relative residual tolerance, checked against its effect on P1 (python -m "
-            "solver bench --solvers): re-solving every step of the 4 mm dam-break "
-            "impact at 1e-8 instead of 1e-10 changes P1 by under 0.0001 % of its peak "
-            "(1e-4: 0.013 %, 1e-3: 0.09 %, 1e-2: 1.5 %; the criterion is 0.5 %). "
-            "1e-4 would halve the iterations (still water: 15.3 -> 7.0 per step) but is "
-            "not the default: the peak-timing baselines reproduce only bit for bit, and "
-            "1e-4 moves a quick-study peak beyond its tolerance, as 2 threads instead "
-            "of 1 or a 1e-6 l0 start perturbation do (see README, Performance)."
+            "Relative residual tolerance; its effect on P1 measured with python -m solver "
+            "bench --solvers (docs/performance.md)."
         ),
         "exclusiveMinimum": 0,
         "exclusiveMaximum": 1,
