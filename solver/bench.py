@@ -83,8 +83,8 @@ def measure(l0, method="original", steps=STEPS, repeats=3, solver=None, scene_na
     """Benchmark one case; returns a record (dict).  Call once with a tiny case to compile."""
     import numba
 
+    from solver.cost import time_step_limits
     from solver.scene import load_scene
-    from solver.simulation import time_step_limits
 
     base = [f"resolution.l0={l0}", f"method={method}", "snapshots=[]"]
     if solver:

@@ -19,9 +19,9 @@ from types import SimpleNamespace
 import numpy as np
 
 from solver import guards, mps, output, pressure, probes, subflow, walls
+from solver.cost import check_memory, reference_speed, time_step_limits
 from solver.geometry import build_particles, lattice_constants, tank_bounds
 from solver.kinds import DUMMY, FLUID, OUT
-from solver.memory import check_memory
 from solver.motion import TankMotion
 from solver.neighbours import cell_sort, max_displacement, neighbour_list
 from solver.operators import DIM, number_density
@@ -29,27 +29,6 @@ from solver.scene import load_scene
 
 #: a pressure solve is accepted if it ends within this factor of the requested tolerance
 SOLVE_ACCEPT_FACTOR = 100.0
-
-
-def reference_speed(scene):
-    """``sqrt(2 g H)`` with H the highest fluid surface: the free-fall speed scale of the scene."""
-    height = max(block["y1"] for block in scene["fluid"]["blocks"])
-    return float(np.sqrt(2.0 * max(scene["gravity"], 1e-12) * height))
-
-
-def time_step_limits(scene):
-    """``(dt_max, dt_min)`` of a scene; automatic values derive from the reference speed.
-
-    Automatic ``dt_max = cfl * l0 / sqrt(2 g H)``: the Courant step of a particle at the free-fall
-    speed of the fluid column.  Automatic ``dt_min = dt_max / 10``.
-    """
-    t = scene["time"]
-    l0 = scene["resolution"]["l0"]
-    dt_max = t["dt_max"]
-    if dt_max is None:
-        dt_max = t["cfl"] * l0 / reference_speed(scene)
-    dt_min = t["dt_min"] if t["dt_min"] is not None else dt_max / 10.0
-    return float(dt_max), float(min(dt_min, dt_max))
 
 
 class Simulation:

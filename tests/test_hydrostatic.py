@@ -111,8 +111,8 @@ import numpy as np
 import pytest
 
 import solver
+from solver.cost import time_step_limits
 from solver.scene import load_scene
-from solver.simulation import time_step_limits
 
 RHO_G = 1000.0 * 9.81
 SETTLED = slice(1.0, 4.0)

@@ -21,7 +21,7 @@ import xarray as xr
 import solver
 from solver.bench import array_bytes
 from solver.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_OUTPUT, main
-from solver.memory import BASE_BYTES, MemoryLimitError, estimate_bytes, particle_count
+from solver.cost import BASE_BYTES, MemoryLimitError, estimate_bytes, particle_count
 from solver.scene import load_scene
 from solver.simulation import Simulation
 
