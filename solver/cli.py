@@ -10,7 +10,9 @@ Checkpoints: ``run`` pickles its whole state every ``--checkpoint-interval`` sec
 (default 60; 0 = never) to ``--checkpoint`` (default ``OUT.checkpoint``), atomically (temporary
 file and rename).  ``--resume`` continues from that file when it exists (and starts afresh when
 it does not); the result is bit for bit the one of an uninterrupted run with the same number of
-threads.  The checkpoint is removed once the outputs are written.
+threads.  A checkpoint that cannot be read or holds another scene is refused (exit 2).  The
+checkpoint is removed once the outputs are written.  The run itself, its files and these resume
+rules are :func:`solver.run.run_to_files`, which the study workflow calls too.
 """
 
 import argparse
@@ -41,24 +43,9 @@ def _progress(t, t_end, steps, elapsed):
     )
 
 
-def _check_writable(path):
-    """Create the folder of ``path`` and a scratch file in it: fail before the run, not after."""
-    import os
-    import tempfile
-    from pathlib import Path
-
-    folder = Path(path).parent
-    folder.mkdir(parents=True, exist_ok=True)
-    fd, scratch = tempfile.mkstemp(prefix=".write-test.", dir=folder)
-    os.close(fd)
-    os.unlink(scratch)
-
-
 def _run(args):
-    from pathlib import Path
-
-    from solver.output import read_checkpoint, split_snapshots, write_checkpoint, write_netcdf
-    from solver.scene import load_scene, scene_json
+    from solver.run import CheckpointError, OutputError, run_to_files
+    from solver.scene import load_scene
     from solver.schema import ConfigError
 
     try:
@@ -73,63 +60,37 @@ def _run(args):
             file=sys.stderr,
         )
         return EXIT_BAD_INPUT
-    checkpoint = Path(args.checkpoint or f"{args.out}.checkpoint")
-    for target in [args.out, args.particles, checkpoint]:
-        if target is None:
-            continue
-        try:
-            _check_writable(target)
-        except OSError as error:
-            print(f"error: cannot write {target}: {error}", file=sys.stderr)
-            return EXIT_OUTPUT
-    if args.threads:
-        import numba
-
-        numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
-    from solver.simulation import Simulation
-
-    if args.resume and checkpoint.exists():
-        sim = read_checkpoint(checkpoint)
-        if scene_json(sim.scene) != scene_json(scene):
-            print(
-                f"error: --resume: {checkpoint} holds a run of a different scene (name "
-                f"{sim.scene['name']!r}); remove it or run without --resume",
-                file=sys.stderr,
-            )
-            return EXIT_BAD_INPUT
-    else:
-        limit = None if args.memory_limit is None else args.memory_limit * 2**20
-        try:
-            sim = Simulation(scene, memory_limit=limit)
-        except ConfigError as error:
-            print(f"error: {error}", file=sys.stderr)
-            return EXIT_BAD_INPUT
-    recorder = sim.run(
-        progress=None if args.quiet else _progress,
-        checkpoint=(lambda state: write_checkpoint(state, checkpoint))
-        if args.checkpoint_interval > 0
-        else None,
-        checkpoint_interval=args.checkpoint_interval,
-    )
-    ds = recorder.to_dataset()
-    if not args.quiet:
-        print(file=sys.stderr)
-    series, snapshots = split_snapshots(ds)
     try:
-        if snapshots is not None and args.particles:
-            write_netcdf(snapshots, args.particles)
-            write_netcdf(series, args.out)
-        else:
-            write_netcdf(ds, args.out)
-    except OSError as error:
-        print(f"error: cannot write the output: {error}", file=sys.stderr)
+        result = run_to_files(
+            scene,
+            args.out,
+            args.particles,
+            checkpoint=args.checkpoint,
+            checkpoint_interval=args.checkpoint_interval,
+            resume=args.resume,
+            stale_checkpoint="refuse",
+            memory_limit=None if args.memory_limit is None else args.memory_limit * 2**20,
+            threads=args.threads,
+            progress=None if args.quiet else _progress,
+        )
+    except CheckpointError as error:
+        print(f"error: --resume: {error}; remove it or run without --resume", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ConfigError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OutputError as error:
+        if error.after_run and not args.quiet:
+            print(file=sys.stderr)  # end the progress line
+        print(f"error: {error}", file=sys.stderr)
         return EXIT_OUTPUT
-    checkpoint.unlink(missing_ok=True)
-    status = ds.attrs["status"]
+    if not args.quiet:
+        print(file=sys.stderr)  # end the progress line
+    status = result.status
     if not args.quiet or status != "completed":
         print(
             f"{scene['name']} ({scene['method']}, l0 = {scene['resolution']['l0']} m): {status}; "
-            f"{ds.attrs['steps']} steps in {ds.attrs['wall_time_s']:.1f} s -> {args.out}",
+            f"{result.steps} steps in {result.dataset.attrs['wall_time_s']:.1f} s -> {args.out}",
             file=sys.stderr,
         )
     return EXIT_OK if status == "completed" else EXIT_UNSTABLE

@@ -89,3 +89,26 @@ def test_unstable_run_exits_3_and_keeps_what_it_computed(tmp_path):
         assert ds.attrs["status"].startswith("unstable: a particle exceeded the speed bound at t=")
         assert 1 <= ds.sizes["time"] < 4
         assert float(ds.time[-1]) < 0.03
+
+
+def test_resume_refuses_an_unreadable_checkpoint_with_one_line(tmp_path):
+    out = tmp_path / "run.nc"
+    checkpoint = tmp_path / "run.nc.checkpoint"
+    checkpoint.write_bytes(b"truncated")
+    result = _cli("run", "dambreak", "--out", str(out), "--quiet", "--resume", *TINY)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "cannot be read" in lines[0] and str(checkpoint) in lines[0]
+    assert "Traceback" not in result.stderr
+    assert not out.exists() and checkpoint.read_bytes() == b"truncated"
+
+
+def test_without_resume_a_stale_checkpoint_is_overwritten(tmp_path):
+    out, snaps = tmp_path / "run.nc", tmp_path / "snap.nc"
+    (tmp_path / "run.nc.checkpoint").write_bytes(b"truncated")
+    no_snapshots = [*TINY, "--set", "snapshots=[]"]
+    result = _cli("run", "dambreak", "--out", str(out), "--particles", str(snaps), *no_snapshots)
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.nc", "snap.nc"]
+    with xr.open_dataset(snaps) as sn:  # no snapshot asked for: empty, with the run's attributes
+        assert not sn.data_vars and sn.attrs["status"] == "completed"
