@@ -128,38 +128,44 @@ def figure_outputs(stem, caption, category):
     }
 
 
-def _estimated_particle_steps(case, l0_mm):
-    """Rough cost model for `resources`: particles x steps from the scene geometry."""
+#: the resolved scene of each run, built once (resources and priority each ask for it)
+_RUN_SCENES = {}
+
+
+def _scene_of(wildcards):
+    """The resolved scene of one run (solver.analysis.study.build_scene)."""
     from solver.analysis.study import build_scene
 
-    scene = build_scene(case, "original", float(l0_mm))
-    l0 = scene["resolution"]["l0"]
-    tank = scene["tank"]
-    particles = (tank["length"] / l0 + 8) * (tank["height"] / l0 + 8) * 0.6
-    depth = max(b["y1"] for b in scene["fluid"]["blocks"])
-    dt = scene["time"]["cfl"] * l0 / math.sqrt(2 * scene["gravity"] * depth)
-    return particles, scene["time"]["end"] / dt
+    key = (wildcards.case, wildcards.method, wildcards.l0)
+    if key not in _RUN_SCENES:
+        _RUN_SCENES[key] = build_scene(case_of(wildcards), wildcards.method, float(wildcards.l0))
+    return _RUN_SCENES[key]
 
 
 def runtime_minutes(wildcards, threads):
-    """Generous runtime (min) from 2e5 particle-steps/s per thread, x3 for safety."""
-    particles, steps = _estimated_particle_steps(case_of(wildcards), float(wildcards.l0))
+    """Generous runtime (min): the solver's estimated work (solver.cost.estimated_work, in
+    original-method particle-steps) at 2e5 particle-steps/s per thread, x3 for safety."""
+    from solver.cost import estimated_work
+
     rate = 2.0e5 * threads
-    return max(5, int(math.ceil(3 * particles * steps / rate / 60)))
+    return max(5, int(math.ceil(3 * estimated_work(_scene_of(wildcards)) / rate / 60)))
 
 
 def cost_priority(wildcards):
-    """Scheduling priority: the estimated cost (million particle-steps; the sub-flow about
-    twice), so that the longest runs start first and do not end a `-j2` study on one core."""
-    particles, steps = _estimated_particle_steps(case_of(wildcards), float(wildcards.l0))
-    factor = 2.0 if wildcards.method == "subflow" else 1.0
-    return round(factor * particles * steps / 1e6, 3)
+    """Scheduling priority: the estimated work in million original-method particle-steps
+    (solver.cost.estimated_work: the sub-flow counts twice), so that the longest runs start
+    first and do not end a `-j2` study on one core."""
+    from solver.cost import estimated_work
+
+    return round(estimated_work(_scene_of(wildcards)) / 1e6, 3)
 
 
 def mem_mb(wildcards):
-    """Memory (MB): the Python process plus ~2 kB per particle and the output samples."""
-    particles, _ = _estimated_particle_steps(case_of(wildcards), float(wildcards.l0))
-    return int(600 + particles * 2e-3 * 4)
+    """Memory (MB): the solver's estimated peak of the run (solver.cost.estimate_bytes: the
+    interpreter and compiled kernels, the particles' arrays, the output samples, snapshots)."""
+    from solver.cost import estimate_bytes
+
+    return int(math.ceil(estimate_bytes(_scene_of(wildcards)) / 1e6))
 
 
 wildcard_constraints:
