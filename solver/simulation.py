@@ -21,9 +21,9 @@ import numpy as np
 
 from solver import guards, output, probes
 from solver.config import resolve
+from solver.cost import check_memory, reference_speed, time_step_limits
 from solver.geometry import build_particles, lattice_constants, tank_bounds
 from solver.kinds import DUMMY, FLUID, OUT
-from solver.memory import check_memory
 from solver.methods import method_class
 from solver.motion import make_motion
 from solver.neighbours import cell_sort, max_displacement, neighbour_list
@@ -34,32 +34,11 @@ from solver.scene import load_scene
 SOLVE_ACCEPT_FACTOR = 100.0
 
 
-def reference_speed(scene):
-    """``sqrt(2 g H)`` with H the highest fluid surface: the free-fall speed scale of the scene."""
-    height = max(block["y1"] for block in scene["fluid"]["blocks"])
-    return float(np.sqrt(2.0 * max(scene["gravity"], 1e-12) * height))
-
-
-def time_step_limits(scene):
-    """``(dt_max, dt_min)`` of a scene; automatic values derive from the reference speed.
-
-    Automatic ``dt_max = cfl * l0 / sqrt(2 g H)``: the Courant step of a particle at the free-fall
-    speed of the fluid column.  Automatic ``dt_min = dt_max / 10``.
-    """
-    t = scene["time"]
-    l0 = scene["resolution"]["l0"]
-    dt_max = t["dt_max"]
-    if dt_max is None:
-        dt_max = t["cfl"] * l0 / reference_speed(scene)
-    dt_min = t["dt_min"] if t["dt_min"] is not None else dt_max / 10.0
-    return float(dt_max), float(min(dt_min, dt_max))
-
-
 class Simulation:
     """State and loop of one run.  Build with a resolved scene, then call :meth:`run`."""
 
     def __init__(self, scene, memory_limit=None):
-        """``memory_limit`` in bytes (None: what the machine has free), see solver.memory."""
+        """``memory_limit`` in bytes (None: what the machine has free), see solver.cost."""
         check_memory(scene, memory_limit)
         self.scene = scene  # the resolved dict: scene_json, the run's attributes
         self.config = config = resolve(scene)  # what the wrappers read
@@ -446,7 +425,7 @@ def run(scene, progress=None, memory_limit=None):
     asks for snapshots, the particle snapshots; ``attrs["status"]`` is ``completed`` or
     ``unstable: <reason> at t=<s>``.  No files are read or written beyond loading the scene.
     ``memory_limit`` (bytes, default: what the machine has free) refuses a scene that would not
-    fit with :class:`solver.memory.MemoryLimitError` before anything large is allocated.
+    fit with :class:`solver.cost.MemoryLimitError` before anything large is allocated.
     """
     scene = load_scene(scene)
     recorder = Simulation(scene, memory_limit=memory_limit).run(progress=progress)

@@ -48,8 +48,10 @@ class Method(ABC):
     #: the scene sections this class adds to those of the class it builds on: key -> schema
     #: (the scene schema has every registered method's sections, with their defaults)
     schema_pieces: dict[str, dict] = {}
-    #: bytes per particle at the default radii (the memory guard, solver.memory)
+    #: bytes per particle at the default radii (the memory guard, solver.cost)
     bytes_per_particle: int = 0
+    #: cost of a particle-step relative to the original method's (scheduling, solver.cost)
+    relative_step_cost: float = 1.0
     #: the pressures it reports, first the method's own (outputs ``pressure``, ...)
     fields: tuple[PressureField, ...] = ()
     #: time series it adds: name -> (units, long_name)

@@ -173,6 +173,8 @@ class SubflowMethod(OriginalMethod):
     # measured with tracemalloc over a 0.02 s dam break at l0 = 2 mm (docs/performance.md): the
     # two pressure solves share one matrix and one solver
     bytes_per_particle = 2560
+    # two pressure solves a step (solver.cost)
+    relative_step_cost = 2.0
     schema_pieces = {"subflow": SUBFLOW_SCHEMA}
     fields = (
         PressureField(
