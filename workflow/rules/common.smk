@@ -163,11 +163,13 @@ def cost_priority(wildcards):
 
 
 def mem_mb(wildcards):
-    """Memory (MB): the solver's estimated peak of the run (solver.cost.estimate_bytes: the
-    interpreter and compiled kernels, the particles' arrays, the output samples, snapshots)."""
+    """Memory (MB) asked of a scheduler: the solver's estimated peak of the run
+    (solver.cost.estimate_bytes: the interpreter and compiled kernels, the particles' arrays,
+    the output samples, snapshots), x1.5 for safety: the quick study's jobs peaked at 286-293 MB
+    against estimates of about 320 MB, too thin a margin where a scheduler enforces it."""
     from solver.cost import estimate_bytes
 
-    return int(math.ceil(estimate_bytes(_scene_of(wildcards)) / 1e6))
+    return int(math.ceil(1.5 * estimate_bytes(_scene_of(wildcards)) / 1e6))
 
 
 wildcard_constraints:
