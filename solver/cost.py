@@ -33,7 +33,7 @@ import math
 import numpy as np
 
 from solver.methods import method_class
-from solver.schema import ConfigError
+from solver.schema import ConfigError, mapping, number
 
 #: candidates in the neighbour list at the default radii (4.0 + 0.5) l0
 DEFAULT_CANDIDATES = math.pi * 4.5**2
@@ -140,3 +140,32 @@ def check_memory(scene, limit_bytes=None):
             "fewer snapshots or a larger --memory-limit"
         )
     return need
+
+
+# -- schema piece of the scene (solver.scene assembles them) ------------------------------
+TIME_SCHEMA = mapping(
+    "Time stepping.",
+    {
+        "end": number("End time (s).", exclusiveMinimum=0),
+        "output_interval": number("Output interval (s).", exclusiveMinimum=0),
+        "cfl": number(
+            "Courant number for the time step; project default.",
+            exclusiveMinimum=0,
+            maximum=1,
+            default=0.2,
+        ),
+        "dt_max": number(
+            "Largest time step (s); null = automatic.",
+            nullable=True,
+            exclusiveMinimum=0,
+            default=None,
+        ),
+        "dt_min": number(
+            "Smallest time step (s); null = automatic.",
+            nullable=True,
+            exclusiveMinimum=0,
+            default=None,
+        ),
+    },
+    required=["end", "output_interval"],
+)

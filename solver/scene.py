@@ -17,6 +17,7 @@ from typing import Any
 
 import yaml
 
+from solver.cost import TIME_SCHEMA
 from solver.geometry import FLUID_SCHEMA, RESOLUTION_SCHEMA, TANK_SCHEMA
 from solver.guards import GUARDS_SCHEMA
 from solver.methods import METHODS
@@ -68,32 +69,7 @@ SCENE_SCHEMA: dict[str, Any] = mapping(
         "fluid": FLUID_SCHEMA,
         "gravity": number("Gravitational acceleration, downwards (m/s2).", minimum=0, default=9.81),
         "resolution": RESOLUTION_SCHEMA,
-        "time": mapping(
-            "Time stepping.",
-            {
-                "end": number("End time (s).", exclusiveMinimum=0),
-                "output_interval": number("Output interval (s).", exclusiveMinimum=0),
-                "cfl": number(
-                    "Courant number for the time step; project default.",
-                    exclusiveMinimum=0,
-                    maximum=1,
-                    default=0.2,
-                ),
-                "dt_max": number(
-                    "Largest time step (s); null = automatic.",
-                    nullable=True,
-                    exclusiveMinimum=0,
-                    default=None,
-                ),
-                "dt_min": number(
-                    "Smallest time step (s); null = automatic.",
-                    nullable=True,
-                    exclusiveMinimum=0,
-                    default=None,
-                ),
-            },
-            required=["end", "output_interval"],
-        ),
+        "time": TIME_SCHEMA,
         "probes": PROBES_SCHEMA,
         "gauges": GAUGES_SCHEMA,
         "snapshots": {

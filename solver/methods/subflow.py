@@ -130,14 +130,9 @@ SUBFLOW_SCHEMA = mapping(
         ),
         "tolerance": number(
             "Relative residual tolerance of the eq. (10) solve; null = "
-            "pressure_solver.tolerance. The sub-flow never moves a particle, so its "
-            "solve error does not grow through the particle chaos that makes the MPS "
-            "tolerance a bit-for-bit question: the 4 mm dam break to 0.6 s at 1e-4 "
-            "instead of 1e-8 leaves every particle and the MPS pressure bit for bit "
-            "the same and changes P_ALE at P1 by at most 0.0046 % of its peak (1e-3: "
-            "0.041 %, 1e-2: 0.64 %), with 6.9 instead of 15.1 iterations per step "
-            "(incompressible; with sound_speed 10 m/s: 0.019 %, 1e-3: 2.8 %). Chosen by "
-            "measurement.",
+            "pressure_solver.tolerance. Looser than the MPS solve's: the sub-flow never moves "
+            "a particle, so its solve error does not grow through the particle chaos. Chosen "
+            "by measurement (docs/method.md).",
             nullable=True,
             exclusiveMinimum=0,
             exclusiveMaximum=1,
@@ -149,9 +144,9 @@ SUBFLOW_SCHEMA = mapping(
             "(P^{n+1} - P^n) / (c dt)^2 of the continuity equation with kappa = "
             "1 / (rho c^2), so that fluid arriving at a wall is stopped over the time "
             "sound takes to cross the impact region instead of within one time step. "
-            "The default is about 3 times the fastest flow of the built-in scenes (2.3 "
-            "to 3.8 m/s); scale it with the impact speed. Project addition, chosen by "
-            "measurement, see solver.subflow.",
+            "The default is about 3 times the fastest flow of the built-in scenes; scale "
+            "it with the impact speed. Project addition, chosen by measurement "
+            "(docs/method.md).",
             minimum=0,
             default=10.0,
         ),
