@@ -173,7 +173,7 @@ class Recorder:
         self.snapshots_taken = snapshots
         sc = self.config
         self.attrs = {
-            "title": f"MPS run of scene {sc['name']}",
+            "title": f"MPS run of scene {sc.name}",
             "Conventions": "CF-1.10",
             "scene": sc.name,
             "method": sc.method,
