@@ -20,7 +20,13 @@ import numpy as np
 from numba import prange
 
 from solver.kinds import DUMMY, FLUID
-from solver.operators import DIM, SUM_FASTMATH, weight_r2
+from solver.operators import (
+    ALL_NEIGHBOURS,
+    NON_DUMMY,
+    SUM_FASTMATH,
+    gradient_at,
+    laplacian_sum_vector_at,
+)
 
 
 @numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
@@ -51,19 +57,9 @@ def explicit_step(
         for i in prange(n):
             if kind[i] != FLUID:
                 continue
-            xi = position[i, 0]
-            yi = position[i, 1]
-            ui = velocity[i, 0]
-            vi = velocity[i, 1]
-            sx = 0.0
-            sy = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = index[k]
-                dx = position[j, 0] - xi
-                dy = position[j, 1] - yi
-                w = weight_r2(dx * dx + dy * dy, re_laplacian, re2, True)
-                sx += w * (velocity[j, 0] - ui)
-                sy += w * (velocity[j, 1] - vi)
+            sx, sy = laplacian_sum_vector_at(
+                i, position, velocity, kind, ALL_NEIGHBOURS, start, index, re_laplacian, re2
+            )
             accel[i, 0] = viscosity * laplacian_coef * sx
             accel[i, 1] = viscosity * laplacian_coef * sy
     else:
@@ -170,44 +166,20 @@ def correct(
     for i in prange(n):
         if kind[i] != FLUID:
             continue
-        xi = position[i, 0]
-        yi = position[i, 1]
-        # one pass: sum_j f_j (P_j - P_min) r_ij = sum_j f_j P_j r_ij - P_min sum_j f_j r_ij with
-        # f_j = w / r^2, and P_min found along the way
-        pmin = pressure[i]
-        sx = 0.0
-        sy = 0.0
-        spx = 0.0
-        spy = 0.0
-        wsum = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            dx = position[j, 0] - xi
-            dy = position[j, 1] - yi
-            r2 = dx * dx + dy * dy
-            if r2 >= re2 or kind[j] == DUMMY:
-                continue
-            pj = pressure[j]
-            if use_minimum and pj < pmin:
-                pmin = pj
-            if r2 <= 0.0:  # weight(0, re) == 0
-                continue
-            w = re_gradient / np.sqrt(r2) - 1.0
-            f = w / r2
-            sx += f * dx
-            sy += f * dy
-            spx += f * pj * dx
-            spy += f * pj * dy
-            wsum += w
-        gx = spx - pmin * sx
-        gy = spy - pmin * sy
-        norm = wsum if local else n0
-        if norm > 0.0:
-            gx *= DIM / norm
-            gy *= DIM / norm
-        else:
-            gx = 0.0
-            gy = 0.0
+        gx, gy = gradient_at(
+            i,
+            position,
+            pressure,
+            kind,
+            NON_DUMMY,
+            start,
+            index,
+            re_gradient,
+            re2,
+            n0,
+            local,
+            use_minimum,
+        )
         scratch[i, 0] = -dt / density * gx
         scratch[i, 1] = -dt / density * gy
     vmax2 = 0.0

@@ -1,9 +1,20 @@
 """MPS particle-interaction models (Koshizuka & Oka 1996; Sueyoshi et al. eqs. 1-3, 5, 9).
 
-Kernels take plain arrays and scalars only.  A neighbour list ``(start, index)`` comes from
-:mod:`solver.neighbours`; every kernel recomputes the distance and applies its own radius ``re``,
-so one list built with the largest radius serves every operator.  ``participates[j]`` says whether
-particle ``j`` contributes to a sum; ``rows[i]`` whether the operator is evaluated at ``i``.
+Two levels.  The per-particle functions (``*_at``) give one operator at particle ``i`` from its
+neighbour list; numba compiles them inline into their callers, with the caller's fast-math
+flags, so each caller keeps the floating-point behaviour it had when the loop was its own.  The
+kernels of :mod:`solver.mps` and :mod:`solver.subflow` and the whole-array kernels at the end of
+this module (number density, gradient, Laplacian, divergence) call them: the tests of the
+whole-array kernels test what the methods run.  Every sum has one weight, :func:`weight_within`
+(eq. 2), behind the two guarded forms :func:`weight` (from the distance) and :func:`weight_r2`
+(from the squared distance, branch-free).
+
+A neighbour list ``(start, index)`` comes from :mod:`solver.neighbours`; every kernel recomputes
+the distance and applies its own radius ``re`` (``re2 = re * re``), so one list built with the
+largest radius serves every operator.  Which neighbours ``j`` take part in a sum is a
+``selection`` of particle kinds (:data:`ALL_NEIGHBOURS`, :data:`NON_DUMMY`, :data:`FLUID_ONLY`);
+the whole-array kernels take a boolean ``participates[j]`` instead, and ``rows[i]`` says whether
+the operator is evaluated at ``i``.
 """
 
 import os
@@ -20,7 +31,30 @@ import numba  # noqa: E402
 import numpy as np  # noqa: E402
 from numba import prange  # noqa: E402
 
+from solver.kinds import DUMMY, FLUID  # noqa: E402
+
 DIM = 2
+
+#: fast-math flags of the neighbour-loop kernels: LLVM may reorder their floating-point sums (and
+#: nothing else: every pair term is computed exactly), which lets it vectorise the loops
+SUM_FASTMATH = {"reassoc"}
+
+#: neighbour selections: which neighbours ``j`` of a particle take part in a sum
+ALL_NEIGHBOURS = 0
+#: fluid and wall particles (the dummy layers only complete the number density)
+NON_DUMMY = 1
+#: fluid particles only
+FLUID_ONLY = 2
+
+
+# -- the kernel of eq. (2) ---------------------------------------------------------------------
+@numba.njit(inline="always")
+def weight_within(r, re):
+    """Kernel of eq. (2) inside its support, ``w(r) = re / r - 1`` for ``0 < r < re``.
+
+    The one place the weight is written; :func:`weight` and :func:`weight_r2` add the support.
+    """
+    return re / r - 1.0
 
 
 @numba.njit(inline="always")
@@ -28,12 +62,7 @@ def weight(r, re):
     """Kernel of eq. (2): ``w(r) = re / r - 1`` for ``r <= re``, 0 beyond."""
     if r >= re or r <= 0.0:
         return 0.0
-    return re / r - 1.0
-
-
-#: fast-math flags of the neighbour-loop kernels: LLVM may reorder their floating-point sums (and
-#: nothing else: every pair term is computed exactly), which lets it vectorise the loops
-SUM_FASTMATH = {"reassoc"}
+    return weight_within(r, re)
 
 
 @numba.njit(inline="always")
@@ -44,27 +73,343 @@ def weight_r2(r2, re, re2, include):
     a loop over neighbours vectorises.
     """
     inside = include and r2 < re2 and r2 > 0.0
-    w = re / np.sqrt(r2 if inside else re2) - 1.0
+    w = weight_within(np.sqrt(r2 if inside else re2), re)
     return w if inside else 0.0
+
+
+@numba.njit(inline="always")
+def takes_part(kind, j, selection):
+    """Whether neighbour ``j`` (of kind ``kind[j]``) is in ``selection``."""
+    if selection == FLUID_ONLY:
+        return kind[j] == FLUID
+    if selection == NON_DUMMY:
+        return kind[j] != DUMMY
+    return True
+
+
+# -- per-particle operators --------------------------------------------------------------------
+@numba.njit(inline="always")
+def number_density_at(i, position, start, index, re, re2):
+    """Particle number density, eq. (5): ``n_i = sum_{j != i} w(r_ij)`` over all neighbours."""
+    xi = position[i, 0]
+    yi = position[i, 1]
+    s = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        s += weight_r2(dx * dx + dy * dy, re, re2, True)
+    return s
+
+
+@numba.njit(inline="always")
+def laplacian_sum_at(i, position, value, kind, selection, start, index, re, re2):
+    """The sum of the Laplacian model eq. (3), ``sum_j w(r_ij) (phi_j - phi_i)``, of a scalar
+    field; the Laplacian is ``2d / (lambda n0)`` times it."""
+    xi = position[i, 0]
+    yi = position[i, 1]
+    phi = value[i]
+    s = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        w = weight_r2(dx * dx + dy * dy, re, re2, takes_part(kind, j, selection))
+        s += w * (value[j] - phi)
+    return s
+
+
+@numba.njit(inline="always")
+def laplacian_sum_vector_at(i, position, values, kind, selection, start, index, re, re2):
+    """:func:`laplacian_sum_at` of each component of an (N, 2) field: returns ``(sx, sy)``."""
+    xi = position[i, 0]
+    yi = position[i, 1]
+    ui = values[i, 0]
+    vi = values[i, 1]
+    sx = 0.0
+    sy = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        w = weight_r2(dx * dx + dy * dy, re, re2, takes_part(kind, j, selection))
+        sx += w * (values[j, 0] - ui)
+        sy += w * (values[j, 1] - vi)
+    return sx, sy
+
+
+@numba.njit(inline="always")
+def gradient_at(i, position, value, kind, selection, start, index, re, re2, n0, local, use_minimum):
+    """Gradient model, eq. (1): ``(d / N_i) sum_j w (phi_j - phi_ref) r_ij / |r_ij|^2``.
+
+    ``phi_ref`` is ``phi_i`` as printed in eq. (1) or, with ``use_minimum``, the minimum of
+    ``phi`` over ``i`` and its selected neighbours within ``re`` (Koshizuka & Oka 1996: every pair
+    then repels, the pressure gradient of eq. 7).  ``N_i`` is ``n0`` or, with ``local``, the local
+    weight sum.  One pass: ``sum_j f_j (phi_j - phi_ref) r_ij = sum_j f_j phi_j r_ij - phi_ref
+    sum_j f_j r_ij`` with ``f_j = w / r^2``, ``phi_ref`` found along the way.  Returns
+    ``(gx, gy)``, zero where ``N_i`` is not positive.
+    """
+    xi = position[i, 0]
+    yi = position[i, 1]
+    pmin = value[i]
+    sx = 0.0
+    sy = 0.0
+    spx = 0.0
+    spy = 0.0
+    wsum = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r2 = dx * dx + dy * dy
+        if r2 >= re2 or not takes_part(kind, j, selection):
+            continue
+        pj = value[j]
+        if use_minimum and pj < pmin:
+            pmin = pj
+        if r2 <= 0.0:  # weight(0, re) == 0
+            continue
+        w = weight_within(np.sqrt(r2), re)
+        f = w / r2
+        sx += f * dx
+        sy += f * dy
+        spx += f * pj * dx
+        spy += f * pj * dy
+        wsum += w
+    gx = spx - pmin * sx
+    gy = spy - pmin * sy
+    norm = wsum if local else n0
+    if norm > 0.0:
+        gx *= DIM / norm
+        gy *= DIM / norm
+    else:
+        gx = 0.0
+        gy = 0.0
+    return gx, gy
+
+
+@numba.njit(inline="always")
+def corrected_gradient_at(
+    i, position, value, kind, selection, start, index, re, re2, n0, local, use_minimum, corrected
+):
+    """Gradient model eq. (1) in the form of the sub-flow (eq. 11), optionally corrected.
+
+    ``sum_j w (phi_j - phi_ref) r_ij / |r_ij|^2`` over the selected neighbours within ``re``,
+    ``phi_ref = phi_i`` (or, with ``use_minimum``, the neighbourhood minimum, found in a first
+    pass); with ``corrected`` (and a well-conditioned moment matrix) multiplied by ``M_i^-1``,
+    ``M_i = sum_j w r_ij r_ij^T / |r_ij|^2``, which makes it exact for a linear field on any
+    arrangement, else by ``d / N_i`` (``N_i`` is ``n0`` or, with ``local``, the local weight
+    sum; the raw sum where ``N_i`` is not positive).  Returns ``(gx, gy)``.
+    """
+    xi = position[i, 0]
+    yi = position[i, 1]
+    reference = value[i]
+    if use_minimum:
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            if takes_part(kind, j, selection) and value[j] < reference:
+                if np.hypot(position[j, 0] - xi, position[j, 1] - yi) < re:
+                    reference = value[j]
+    gx = 0.0
+    gy = 0.0
+    wsum = 0.0
+    mxx = 0.0
+    mxy = 0.0
+    myy = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r2 = dx * dx + dy * dy
+        if r2 >= re2 or r2 == 0.0 or not takes_part(kind, j, selection):
+            continue
+        w = weight_r2(r2, re, re2, True)
+        f = w / r2
+        gx += f * (value[j] - reference) * dx
+        gy += f * (value[j] - reference) * dy
+        wsum += w
+        mxx += f * dx * dx
+        mxy += f * dx * dy
+        myy += f * dy * dy
+    det = mxx * myy - mxy * mxy
+    if corrected and det > 1e-3 * (mxx + myy) ** 2:
+        # first-order consistent: grad = M^-1 sum_j w (P_j - P_i) r_ij / r^2 with the moment
+        # matrix M = sum_j w r_ij r_ij^T / r^2 (equals sum w / d on a full lattice)
+        cx = (myy * gx - mxy * gy) / det
+        cy = (mxx * gy - mxy * gx) / det
+        gx = cx
+        gy = cy
+    else:
+        norm = wsum if local else n0
+        if norm > 0.0:
+            gx *= DIM / norm
+            gy *= DIM / norm
+    return gx, gy
+
+
+@numba.njit(inline="always")
+def velocity_gradient_sum_at(i, position, values, kind, selection, start, index, re, re2):
+    """The sums of eq. (1) for each component of an (N, 2) field, before normalisation:
+    ``(sum_j f du dx, sum_j f du dy, sum_j f dv dx, sum_j f dv dy, sum_j w)`` over the selected
+    neighbours within ``re``, ``f = w / |r_ij|^2``, ``(du, dv) = u_j - u_i``.  The gradient of
+    eq. (1) with the local normalisation is ``d / sum_j w`` times the first four."""
+    xi = position[i, 0]
+    yi = position[i, 1]
+    ui = values[i, 0]
+    vi = values[i, 1]
+    gux = 0.0
+    guy = 0.0
+    gvx = 0.0
+    gvy = 0.0
+    wsum = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r2 = dx * dx + dy * dy
+        if r2 >= re2 or r2 == 0.0 or not takes_part(kind, j, selection):
+            continue
+        du = values[j, 0] - ui
+        dv = values[j, 1] - vi
+        w = weight_r2(r2, re, re2, True)
+        f = w / r2
+        gux += f * du * dx
+        guy += f * du * dy
+        gvx += f * dv * dx
+        gvy += f * dv * dy
+        wsum += w
+    return gux, guy, gvx, gvy, wsum
+
+
+@numba.njit(inline="always")
+def divergence_at(
+    i, position, velocity, kind, selection, start, index, re, re2, n0, local, corrected
+):
+    """Divergence model, eq. (9): ``(d / N_i) sum_j w (u_j - u_i) . r_ij / |r_ij|^2``.
+
+    Over the selected neighbours within ``re`` (``re2`` is the cutoff of the squared distance);
+    ``N_i`` is ``n0`` or, with ``local``, the local weight sum as printed in eq. (9), 0 where it
+    is not positive.  With ``corrected`` (and a well-conditioned moment matrix
+    ``M_i = sum_j w r_ij r_ij^T / |r_ij|^2``) the trace of ``(sum_j w du_ij r_ij^T / r^2)
+    M_i^-1`` instead, exact for a linear velocity field on any arrangement.
+    """
+    xi = position[i, 0]
+    yi = position[i, 1]
+    s = 0.0
+    wsum = 0.0
+    gux = 0.0
+    guy = 0.0
+    gvx = 0.0
+    gvy = 0.0
+    mxx = 0.0
+    mxy = 0.0
+    myy = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        if not takes_part(kind, j, selection):
+            continue
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r2 = dx * dx + dy * dy
+        if r2 >= re2 or r2 <= 0.0:
+            continue
+        r = np.sqrt(r2)
+        w = weight_within(r, re)
+        du = velocity[j, 0] - velocity[i, 0]
+        dv = velocity[j, 1] - velocity[i, 1]
+        f = w / r2
+        s += f * (du * dx + dv * dy)
+        wsum += w
+        gux += f * du * dx
+        guy += f * du * dy
+        gvx += f * dv * dx
+        gvy += f * dv * dy
+        mxx += f * dx * dx
+        mxy += f * dx * dy
+        myy += f * dy * dy
+    det = mxx * myy - mxy * mxy
+    if corrected and det > 1e-3 * (mxx + myy) ** 2:
+        return (gux * myy - guy * mxy + gvy * mxx - gvx * mxy) / det
+    norm = wsum if local else n0
+    return DIM * s / norm if norm > 0.0 else 0.0
+
+
+@numba.njit(inline="always")
+def poisson_row_at(i, position, kind, unknown, start, index, re, re2, coef, shift, col, val):
+    """Row ``i`` of ``-lap P + shift P`` with the Laplacian of eq. (3) as a matrix.
+
+    ``coef = 2d / (lambda n0)``.  Every non-dummy neighbour within ``re`` adds ``coef w`` to the
+    diagonal; the unknown ones also get the entry ``-coef w``, written to ``col, val`` from slot
+    ``start[i]`` on (Dirichlet neighbours, ``P = 0``, need none).  Returns ``(diagonal, row
+    length)``.
+    """
+    xi = position[i, 0]
+    yi = position[i, 1]
+    d = shift
+    m = start[i]
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        if kind[j] == DUMMY:
+            continue
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r2 = dx * dx + dy * dy
+        if r2 >= re2 or r2 <= 0.0:  # weight(r, re) == 0
+            continue
+        a = coef * weight_within(np.sqrt(r2), re)
+        d += a
+        if unknown[j]:
+            col[m] = j
+            val[m] = -a
+            m += 1
+    return d, m - start[i]
+
+
+@numba.njit(inline="always")
+def weighted_mean_at(i, position, values, fallback, kind, skip, start, index, re, out):
+    """``out[i]``: the mean of ``values`` over the fluid neighbours j of i with ``skip[j]``
+    false, weighted by the kernel of eq. (2) (radius ``re``); ``fallback[i]`` without any."""
+    xi = position[i, 0]
+    yi = position[i, 1]
+    su = 0.0
+    sv = 0.0
+    wsum = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        if kind[j] != FLUID or skip[j]:
+            continue
+        w = weight(np.hypot(position[j, 0] - xi, position[j, 1] - yi), re)
+        su += w * values[j, 0]
+        sv += w * values[j, 1]
+        wsum += w
+    if wsum > 0.0:
+        out[i, 0] = su / wsum
+        out[i, 1] = sv / wsum
+    else:
+        out[i, 0] = fallback[i, 0]
+        out[i, 1] = fallback[i, 1]
+
+
+# -- whole-array kernels -----------------------------------------------------------------------
+@numba.njit(cache=True)
+def _kinds_taking_part(participates):
+    """A kind array in which the ``participates`` particles are :data:`NON_DUMMY`, the others
+    dummy: what the per-particle operators select by."""
+    kind = np.empty(participates.shape[0], np.int8)
+    for j in range(participates.shape[0]):
+        kind[j] = FLUID if participates[j] else DUMMY
+    return kind
 
 
 @numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
 def number_density(position, rows, start, index, re, out):
-    """Particle number density, eq. (5): ``n_i = sum_{j != i} w(r_ij)`` over all particles."""
+    """Particle number density, eq. (5), at the ``rows`` (:func:`number_density_at`)."""
     re2 = re * re
     for i in prange(position.shape[0]):
         if not rows[i]:
             out[i] = 0.0
             continue
-        xi = position[i, 0]
-        yi = position[i, 1]
-        s = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            dx = position[j, 0] - xi
-            dy = position[j, 1] - yi
-            s += weight_r2(dx * dx + dy * dy, re, re2, True)
-        out[i] = s
+        out[i] = number_density_at(i, position, start, index, re, re2)
 
 
 @numba.njit(parallel=True, cache=True)
@@ -72,39 +417,21 @@ def gradient(position, value, participates, rows, start, index, re, n0, local, o
     """Gradient model, eq. (1), ``out[i] = (d / N_i) sum_j w (phi_j - phi_i) r_ij / |r_ij|^2``.
 
     ``N_i`` is ``n0`` (Koshizuka & Oka 1996) or, with ``local``, ``sum_j w(r_ij)`` as printed in
-    Sueyoshi et al.'s eq. (1).  Exact for a linear field in the interior of a regular lattice.
+    Sueyoshi et al.'s eq. (1) (:func:`gradient_at`, as in the pressure gradient of
+    :func:`solver.mps.correct`).  Exact for a linear field in the interior of a regular lattice.
     """
+    kind = _kinds_taking_part(participates)
+    re2 = re * re
     for i in prange(position.shape[0]):
         if not rows[i]:
             out[i, 0] = 0.0
             out[i, 1] = 0.0
             continue
-        xi = position[i, 0]
-        yi = position[i, 1]
-        gx = 0.0
-        gy = 0.0
-        wsum = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            if not participates[j]:
-                continue
-            dx = position[j, 0] - xi
-            dy = position[j, 1] - yi
-            r2 = dx * dx + dy * dy
-            w = weight(np.sqrt(r2), re)
-            if w == 0.0:
-                continue
-            f = w * (value[j] - value[i]) / r2
-            gx += f * dx
-            gy += f * dy
-            wsum += w
-        norm = wsum if local else n0
-        if norm > 0.0:
-            out[i, 0] = DIM * gx / norm
-            out[i, 1] = DIM * gy / norm
-        else:
-            out[i, 0] = 0.0
-            out[i, 1] = 0.0
+        gx, gy = gradient_at(
+            i, position, value, kind, NON_DUMMY, start, index, re, re2, n0, local, False
+        )
+        out[i, 0] = gx
+        out[i, 1] = gy
 
 
 @numba.njit(parallel=True, cache=True)
@@ -113,50 +440,32 @@ def laplacian(position, value, participates, rows, start, index, re, n0, lam, ou
 
     Eq. (3) prints ``2d / lambda``; the ``1 / n0`` of Koshizuka & Oka (1996) is needed for the
     model to be consistent (``lambda`` is a weighted mean of ``r^2``, ``n0`` the sum of weights).
+    The sum is :func:`laplacian_sum_at`, that of the viscous terms of eqs. (4) and (8).
     """
+    kind = _kinds_taking_part(participates)
     coef = 2.0 * DIM / (lam * n0)
+    re2 = re * re
     for i in prange(position.shape[0]):
         if not rows[i]:
             out[i] = 0.0
             continue
-        xi = position[i, 0]
-        yi = position[i, 1]
-        s = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            if not participates[j]:
-                continue
-            r = np.hypot(position[j, 0] - xi, position[j, 1] - yi)
-            s += weight(r, re) * (value[j] - value[i])
-        out[i] = coef * s
+        out[i] = coef * laplacian_sum_at(i, position, value, kind, NON_DUMMY, start, index, re, re2)
 
 
 @numba.njit(parallel=True, cache=True)
 def divergence(position, velocity, participates, rows, start, index, re, out):
     """Divergence model, eq. (9): ``(d / sum_j w) sum_j w (u_j - u_i) . r_ij / |r_ij|^2``.
 
-    Normalised by the local sum of weights, as printed in eq. (9).  Exact for a linear velocity
-    field in the interior of a regular lattice.
+    Normalised by the local sum of weights, as printed in eq. (9) (:func:`divergence_at`, as in
+    :func:`solver.subflow.pressure_system`).  Exact for a linear velocity field in the interior
+    of a regular lattice.
     """
+    kind = _kinds_taking_part(participates)
+    re2 = re * re
     for i in prange(position.shape[0]):
         if not rows[i]:
             out[i] = 0.0
             continue
-        xi = position[i, 0]
-        yi = position[i, 1]
-        s = 0.0
-        wsum = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            if not participates[j]:
-                continue
-            dx = position[j, 0] - xi
-            dy = position[j, 1] - yi
-            r2 = dx * dx + dy * dy
-            w = weight(np.sqrt(r2), re)
-            if w == 0.0:
-                continue
-            du = (velocity[j, 0] - velocity[i, 0]) * dx + (velocity[j, 1] - velocity[i, 1]) * dy
-            s += w * du / r2
-            wsum += w
-        out[i] = DIM * s / wsum if wsum > 0.0 else 0.0
+        out[i] = divergence_at(
+            i, position, velocity, kind, NON_DUMMY, start, index, re, re2, 0.0, True, False
+        )
