@@ -248,11 +248,19 @@ def corrected_gradient_at(
 
 
 @numba.njit(inline="always")
-def velocity_gradient_sum_at(i, position, values, kind, selection, start, index, re, re2):
-    """The sums of eq. (1) for each component of an (N, 2) field, before normalisation:
-    ``(sum_j f du dx, sum_j f du dy, sum_j f dv dx, sum_j f dv dy, sum_j w)`` over the selected
-    neighbours within ``re``, ``f = w / |r_ij|^2``, ``(du, dv) = u_j - u_i``.  The gradient of
-    eq. (1) with the local normalisation is ``d / sum_j w`` times the first four."""
+def velocity_laplacian_gradient_sums_at(
+    i, position, values, kind, start, index, re_laplacian, re_laplacian2, re_gradient, re_gradient2
+):
+    """The sums of eq. (3) and eq. (1) for both components of an (N, 2) field, in one pass.
+
+    Returns ``(lap_u, lap_v, gux, guy, gvx, gvy, wsum)``: the Laplacian sums of
+    :func:`laplacian_sum_vector_at` over all neighbours within ``re_laplacian``, and, over the
+    fluid neighbours within ``re_gradient``, the gradient sums ``sum_j f du dx, sum_j f du dy,
+    sum_j f dv dx, sum_j f dv dy`` (``f = w / |r_ij|^2``, ``(du, dv) = u_j - u_i``) with their
+    weight sum: the gradient of eq. (1) with the local normalisation is ``d / wsum`` times them.
+    The viscous and convective terms of the sub-flow's eq. (8) (one pass: two passes would let
+    LLVM vectorise, and so reorder, the Laplacian sum).
+    """
     xi = position[i, 0]
     yi = position[i, 1]
     ui = values[i, 0]
@@ -262,23 +270,28 @@ def velocity_gradient_sum_at(i, position, values, kind, selection, start, index,
     gvx = 0.0
     gvy = 0.0
     wsum = 0.0
+    lap_u = 0.0
+    lap_v = 0.0
     for k in range(start[i], start[i + 1]):
         j = index[k]
         dx = position[j, 0] - xi
         dy = position[j, 1] - yi
         r2 = dx * dx + dy * dy
-        if r2 >= re2 or r2 == 0.0 or not takes_part(kind, j, selection):
-            continue
         du = values[j, 0] - ui
         dv = values[j, 1] - vi
-        w = weight_r2(r2, re, re2, True)
+        wl = weight_r2(r2, re_laplacian, re_laplacian2, True)
+        lap_u += wl * du
+        lap_v += wl * dv
+        if r2 >= re_gradient2 or r2 == 0.0 or not takes_part(kind, j, FLUID_ONLY):
+            continue
+        w = weight_r2(r2, re_gradient, re_gradient2, True)
         f = w / r2
         gux += f * du * dx
         guy += f * du * dy
         gvx += f * dv * dx
         gvy += f * dv * dy
         wsum += w
-    return gux, guy, gvx, gvy, wsum
+    return lap_u, lap_v, gux, guy, gvx, gvy, wsum
 
 
 @numba.njit(inline="always")

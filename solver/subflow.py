@@ -147,7 +147,15 @@ import numpy as np
 from numba import prange
 
 from solver.kinds import DUMMY, FLUID
-from solver.operators import DIM, SUM_FASTMATH, weight, weight_r2
+from solver.operators import (
+    DIM,
+    NON_DUMMY,
+    SUM_FASTMATH,
+    corrected_gradient_at,
+    velocity_laplacian_gradient_sums_at,
+    weight_within,
+    weighted_mean_at,
+)
 
 
 @numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
@@ -180,37 +188,22 @@ def predict(
             out[i, 0] = 0.0
             out[i, 1] = 0.0
             continue
-        xi = position[i, 0]
-        yi = position[i, 1]
         ui = velocity_ale[i, 0]
         vi = velocity_ale[i, 1]
-        # gradient of each component (eq. 1, fluid neighbours, local normalisation)
-        gux = 0.0
-        guy = 0.0
-        gvx = 0.0
-        gvy = 0.0
-        wsum = 0.0
-        lap_u = 0.0
-        lap_v = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            dx = position[j, 0] - xi
-            dy = position[j, 1] - yi
-            r2 = dx * dx + dy * dy
-            du = velocity_ale[j, 0] - ui
-            dv = velocity_ale[j, 1] - vi
-            wl = weight_r2(r2, re_laplacian, re_laplacian2, True)
-            lap_u += wl * du
-            lap_v += wl * dv
-            if r2 >= re_gradient2 or r2 == 0.0 or kind[j] != FLUID:
-                continue
-            w = weight_r2(r2, re_gradient, re_gradient2, True)
-            f = w / r2
-            gux += f * du * dx
-            guy += f * du * dy
-            gvx += f * dv * dx
-            gvy += f * dv * dy
-            wsum += w
+        # Laplacian (eq. 3, all neighbours) and gradient of each component (eq. 1, fluid
+        # neighbours, local normalisation)
+        lap_u, lap_v, gux, guy, gvx, gvy, wsum = velocity_laplacian_gradient_sums_at(
+            i,
+            position,
+            velocity_ale,
+            kind,
+            start,
+            index,
+            re_laplacian,
+            re_laplacian2,
+            re_gradient,
+            re_gradient2,
+        )
         cx = 0.0
         cy = 0.0
         if convection and wsum > 0.0:
@@ -385,49 +378,21 @@ def project(
             out[i, 0] = 0.0
             out[i, 1] = 0.0
             continue
-        xi = position[i, 0]
-        yi = position[i, 1]
-        reference = pressure[i]
-        if use_minimum:
-            for k in range(start[i], start[i + 1]):
-                j = index[k]
-                if kind[j] != DUMMY and pressure[j] < reference:
-                    if np.hypot(position[j, 0] - xi, position[j, 1] - yi) < re:
-                        reference = pressure[j]
-        gx = 0.0
-        gy = 0.0
-        wsum = 0.0
-        mxx = 0.0
-        mxy = 0.0
-        myy = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            dx = position[j, 0] - xi
-            dy = position[j, 1] - yi
-            r2 = dx * dx + dy * dy
-            if r2 >= re2 or r2 == 0.0 or kind[j] == DUMMY:
-                continue
-            w = weight_r2(r2, re, re2, True)
-            f = w / r2
-            gx += f * (pressure[j] - reference) * dx
-            gy += f * (pressure[j] - reference) * dy
-            wsum += w
-            mxx += f * dx * dx
-            mxy += f * dx * dy
-            myy += f * dy * dy
-        det = mxx * myy - mxy * mxy
-        if corrected and det > 1e-3 * (mxx + myy) ** 2:
-            # first-order consistent: grad = M^-1 sum_j w (P_j - P_i) r_ij / r^2 with the moment
-            # matrix M = sum_j w r_ij r_ij^T / r^2 (equals sum w / d on a full lattice)
-            cx = (myy * gx - mxy * gy) / det
-            cy = (mxx * gy - mxy * gx) / det
-            gx = cx
-            gy = cy
-        else:
-            norm = wsum if local else n0
-            if norm > 0.0:
-                gx *= DIM / norm
-                gy *= DIM / norm
+        gx, gy = corrected_gradient_at(
+            i,
+            position,
+            pressure,
+            kind,
+            NON_DUMMY,
+            start,
+            index,
+            re,
+            re2,
+            n0,
+            local,
+            use_minimum,
+            corrected,
+        )
         out[i, 0] = velocity_star[i, 0] - dt / density * gx
         out[i, 1] = velocity_star[i, 1] - dt / density * gy
 
@@ -464,7 +429,7 @@ def _direction_sum(position, kind, start, index, re, i):
         if r2 >= re2 or r2 == 0.0 or kind[j] == DUMMY:
             continue
         r = np.sqrt(r2)
-        w = re / r - 1.0  # eq. (2)
+        w = weight_within(r, re)
         f = w / r
         sx += f * dx
         sy += f * dy
@@ -543,34 +508,9 @@ def extrapolate_band(position, velocity_ale, velocity, kind, band, start, index,
     particles outside the band, so the update is order-independent."""
     for i in prange(position.shape[0]):
         if band[i]:
-            _fluid_mean(
-                position, velocity_ale, velocity, kind, band, start, index, re, i, velocity_ale
+            weighted_mean_at(
+                i, position, velocity_ale, velocity, kind, band, start, index, re, velocity_ale
             )
-
-
-@numba.njit(cache=True)
-def _fluid_mean(position, values, fallback, kind, skip, start, index, re, i, out):
-    """``out[i]``: the mean of ``values`` over the fluid neighbours j of i with ``skip[j]``
-    false, weighted by the kernel of eq. (2) (radius ``re``); ``fallback[i]`` without any."""
-    xi = position[i, 0]
-    yi = position[i, 1]
-    su = 0.0
-    sv = 0.0
-    wsum = 0.0
-    for k in range(start[i], start[i + 1]):
-        j = index[k]
-        if kind[j] != FLUID or skip[j]:
-            continue
-        w = weight(np.hypot(position[j, 0] - xi, position[j, 1] - yi), re)
-        su += w * values[j, 0]
-        sv += w * values[j, 1]
-        wsum += w
-    if wsum > 0.0:
-        out[i, 0] = su / wsum
-        out[i, 1] = sv / wsum
-    else:
-        out[i, 0] = fallback[i, 0]
-        out[i, 1] = fallback[i, 1]
 
 
 @numba.njit(parallel=True, cache=True)
@@ -609,7 +549,9 @@ def relax_towards_smoothed_particles(
     """
     for i in prange(position.shape[0]):
         if kind[i] == FLUID:
-            _fluid_mean(position, velocity, velocity, kind, skip, start, index, re, i, smoothed)
+            weighted_mean_at(
+                i, position, velocity, velocity, kind, skip, start, index, re, smoothed
+            )
     for i in prange(position.shape[0]):
         if kind[i] != FLUID:
             continue
