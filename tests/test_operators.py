@@ -243,8 +243,8 @@ def test_explicit_step_viscosity_is_the_shared_laplacian(particles):
     coef = 2.0 * operators.DIM / (c.lambda_laplacian * c.n0_laplacian)
     accel = np.zeros_like(position)
     mps.explicit_step(
-        position.copy(), velocity.copy(), kind, start, index, RE_LAP, coef, 1e-3, 0.0, 0.0, 0.0,
-        accel,
+        position.copy(), velocity.copy(), kind, start, index, RE_LAP, coef, 1e-3,
+        np.zeros_like(position), 0.0, accel,
     )  # fmt: skip
     lap = coef * _at(
         operators.laplacian_sum_vector_at, len(position), position, velocity, kind,
@@ -284,8 +284,8 @@ def test_predict_is_the_shared_laplacian_and_gradient(particles):
     n = len(position)
     viscous = np.zeros_like(position)
     subflow.predict(
-        position, velocity, velocity, kind, start, index, RE_SMALL, RE_LAP, coef, 1.0, 0.0, 0.0,
-        1.0, False, viscous,
+        position, velocity, velocity, kind, start, index, RE_SMALL, RE_LAP, coef, 1.0,
+        np.zeros_like(position), 1.0, False, viscous,
     )  # fmt: skip
     lap = coef * _at(
         operators.laplacian_sum_vector_at, n, position, velocity, kind, operators.ALL_NEIGHBOURS,
@@ -297,7 +297,7 @@ def test_predict_is_the_shared_laplacian_and_gradient(particles):
     convected = np.zeros_like(position)
     subflow.predict(
         position, velocity, np.zeros_like(velocity), kind, start, index, RE_SMALL, RE_LAP, coef,
-        0.0, 0.0, 0.0, 1.0, True, convected,
+        0.0, np.zeros_like(position), 1.0, True, convected,
     )  # fmt: skip
     grad_u, grad_v = np.zeros_like(position), np.zeros_like(position)
     for component, grad in ((0, grad_u), (1, grad_v)):
