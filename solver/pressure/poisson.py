@@ -27,7 +27,7 @@ import numba
 import numpy as np
 from numba import prange
 
-from solver.kinds import DUMMY
+from solver.operators import poisson_row_at
 
 
 @numba.njit(parallel=True, cache=True)
@@ -35,6 +35,8 @@ def assemble_poisson(
     position, kind, unknown, start, index, re, coef, diagonal_shift, diag, row_len, col, val
 ):
     """CSR rows of ``-laplacian(P) + shift * P`` (eq. 3) for the unknowns; identity elsewhere.
+
+    Each row is the shared per-particle kernel :func:`solver.operators.poisson_row_at`.
 
     ``col``/``val`` have the capacity of the neighbour list: row ``i`` uses the slots
     ``start[i] .. start[i] + row_len[i]``.
@@ -45,27 +47,9 @@ def assemble_poisson(
         if not unknown[i]:
             diag[i] = 1.0
             continue
-        xi = position[i, 0]
-        yi = position[i, 1]
-        d = diagonal_shift
-        m = start[i]
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            if kind[j] == DUMMY:
-                continue
-            dx = position[j, 0] - xi
-            dy = position[j, 1] - yi
-            r2 = dx * dx + dy * dy
-            if r2 >= re2 or r2 <= 0.0:  # weight(r, re) == 0
-                continue
-            a = coef * (re / np.sqrt(r2) - 1.0)
-            d += a
-            if unknown[j]:
-                col[m] = j
-                val[m] = -a
-                m += 1
-        diag[i] = d
-        row_len[i] = m - start[i]
+        diag[i], row_len[i] = poisson_row_at(
+            i, position, kind, unknown, start, index, re, re2, coef, diagonal_shift, col, val
+        )
 
 
 @numba.njit(cache=True)
