@@ -12,7 +12,7 @@ file and rename).  ``--resume`` continues from that file when it exists (and sta
 it does not); the result is bit for bit the one of an uninterrupted run with the same number of
 threads.  A checkpoint that cannot be read or holds another scene is refused (exit 2).  The
 checkpoint is removed once the outputs are written.  The run itself, its files and these resume
-rules are :func:`solver.run.run_to_files`, which the study workflow calls too.
+rules are :func:`solver.runner.run_to_files`, which the study workflow calls too.
 """
 
 import argparse
@@ -44,7 +44,7 @@ def _progress(t, t_end, steps, elapsed):
 
 
 def _run(args):
-    from solver.run import CheckpointError, OutputError, run_to_files
+    from solver.runner import CheckpointError, OutputError, run_to_files
     from solver.scene import load_scene
     from solver.schema import ConfigError
 

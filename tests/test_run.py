@@ -1,4 +1,4 @@
-"""The one run path (solver.run.run_to_files): files, checkpoints and its resume rules.
+"""The one run path (solver.runner.run_to_files): files, checkpoints and its resume rules.
 
 Bit-for-bit claims are made with one numba thread, as in tests/test_reliability.py.
 """
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-import solver.run
-from solver.run import CheckpointError, OutputError, run_to_files
+import solver.runner
+from solver.runner import CheckpointError, OutputError, run_to_files
 from solver.scene import load_scene
 from solver.simulation import Simulation
 
@@ -59,7 +59,7 @@ def _same_as(reference, path):
 
 def _kill_at_checkpoint(monkeypatch, calls):
     """Make the ``calls``-th checkpoint the last thing the run does (as if killed after it)."""
-    write = solver.run.write_checkpoint
+    write = solver.runner.write_checkpoint
     count = {"calls": 0}
 
     def write_then_die(state, path):
@@ -68,7 +68,7 @@ def _kill_at_checkpoint(monkeypatch, calls):
         if count["calls"] == calls:
             raise _Killed
 
-    monkeypatch.setattr(solver.run, "write_checkpoint", write_then_die)
+    monkeypatch.setattr(solver.runner, "write_checkpoint", write_then_die)
 
 
 def test_killed_run_resumed_is_bit_identical(one_thread, straight, tmp_path, monkeypatch):

@@ -6,7 +6,7 @@ reports the job as failed and leaves no output behind; the rerun resumes from th
 checkpoint (losing at most one checkpoint interval) and writes the same probe series, bit for
 bit (one thread), as a run straight through.  The job is a hydrostatic column at l0 = 10 mm for
 3 s (about 20 s of wall time), checkpointed every second; its case has a name of its own and its
-results folder is removed afterwards.  The job runs through solver.run.run_to_files, the run path
+results folder is removed afterwards.  The job runs through solver.runner.run_to_files, the run path
 the command line shares (its resume rules: tests/test_run.py).
 """
 

@@ -1,5 +1,5 @@
 """Run one (case, method, spacing) of the study: run the solver to its netCDF files
-(solver.run.run_to_files), then summarise the run (status, cost, case and stability metrics,
+(solver.runner.run_to_files), then summarise the run (status, cost, case and stability metrics,
 per-period peaks, load statistics and the phase-averaged pressure).
 
 An unstable run (the solver's guards stopped it) is written like any other and the job
@@ -16,7 +16,7 @@ holds another scene (the case changed since) is stale and the run starts afresh
 import json
 
 from solver.analysis import study
-from solver.run import run_to_files
+from solver.runner import run_to_files
 from solver.scene import load_scene
 
 sm = snakemake  # noqa: F821
