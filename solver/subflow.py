@@ -1,145 +1,35 @@
-"""The auxiliary sub-flow field of the present method (Sueyoshi et al. eqs. 8-11).
+"""The kernels of the auxiliary sub-flow field of the present method (Sueyoshi et al. eqs. 8-11).
 
 On the particle arrangement of the MPS step, a second velocity field ``u_ALE`` is advanced with a
 conventional fractional-step projection; its pressure ``P_ALE`` is the wall pressure the method
 reports.  The particles act as moving nodes (ALE): the sub-flow never moves them (paper Fig. 2).
+The step that calls these kernels is :class:`solver.methods.subflow.SubflowMethod`.
 
-Choices the paper leaves open, and what we do (the alternatives are scene parameters where the
-choice is not clear-cut):
+The choices the paper leaves open, and what we do (each a scene key where the choice is not
+clear-cut; the measurements behind them: docs/subflow.md):
 
-- Arrangement.  All sub-flow operators of a step are evaluated on ``r^n``, the positions at the
-  start of the MPS step, as eq. (9) prints; the driver saves them before the MPS step moves the
-  particles.
-- Node velocity in eq. (8).  ``subflow.node_velocity: new`` (default) uses ``u^{n+1}``: by eq. (7)
-  the particles travel from ``r^n`` to ``r^{n+1} = r^n + dt u^{n+1}``, so ``u^{n+1}`` *is* the node
-  velocity over the step.  ``old`` uses ``u^n``.
-- Free surface.  The wall treatment is that of the MPS step (two wall layers in the equation,
-  dummies out).  The Dirichlet particles (``P_ALE = 0``): ``subflow.surface_set: open``
-  (default) takes those of eq. (6) (``n* < beta n0``) except the ones with ``n* >= hole_density
-  n0`` (0.9) that have a fluid neighbour within ``re_gradient`` inside a cone (half-angle
-  ``surface_cone``, 45 degrees) around the direction in which their neighbourhood is thinnest
-  (:func:`surface_set`).  Those are holes in the jittering interior: as Dirichlet particles
-  they are pressure sinks that draw the neighbouring u_ALE in, and when they rejoin the bulk the
-  convergent u_ALE gives a pressure spike over the whole column (measured on the still-water
-  column: rms deviation of P_ALE from hydrostatic jumping from 230 Pa to 1-2 kPa for one step,
-  several times per 100 steps).  ``mps`` uses the set of eq. (6) unchanged.
-- Operators.  Convection: eq. (1) per velocity component over the fluid neighbours, normalised by
-  the local weight sum (a non-conservative gradient; wall values would impose a no-slip profile).
-  Viscosity: eq. (3) with the walls at rest, as in eq. (4).  Divergence eq. (9) and pressure
-  gradient of eq. (11) over fluid and wall particles (walls carry the wall velocity, zero in the
-  tank frame), with ``P_j - P_i`` in eq. (1) (the sub-flow moves no particle, so it needs no
-  repulsive minimum-pressure stabilisation).  ``subflow.operators: corrected`` (default) adds the
-  moment-matrix correction ``M_i^-1``, ``M_i = sum_j w r_ij r_ij^T / r_ij^2``, to both sums so
-  that they are exact for linear fields on any arrangement; ``mps`` keeps them as printed (exact
-  only on a regular lattice).  Measured on the still-water column (``hydrostatic``, l0 = 7.5 mm,
-  whose MPS particles jitter at 0.13 m/s rms after 0.5 s): with the printed operators the
-  gradient of the hydrostatic P_ALE is wrong by a fraction of rho g on the disordered nodes and
-  u_ALE picks up the jitter (0.09 m/s rms at 1 s); corrected, it stays at 0.01 m/s.
-- Poisson matrix.  Eq. (10) uses the Laplacian of eq. (3).  Its compressibility term is our
-  addition to the paper, ``subflow.sound_speed`` (default c = 10 m/s, about 3 times the fastest
-  flow of the built-in scenes; 0 gives the incompressible eq. (10) with the term of eq. (6),
-  relative size ~1e-5).  With c > 0 eq. (10) carries ``kappa (P^{n+1} - P^n) / dt`` of the
-  continuity equation, ``kappa = 1 / (rho c^2)`` (:func:`add_pressure_history`), taken at the
-  node (the node's own P^n; the ALE convection of P is left out).  Why: the incompressible
-  sub-flow stops fluid that reaches a wall within one time step, so at the onset of an impact
-  P_ALE jumped by ``rho Delta u l / dt`` for a step (3 -> 14.5 -> 1.6 kPa at 4 mm), a spike
-  whose size grows as dt shrinks.  With a sound speed the wall stops the fluid over the time
-  sound takes to cross the impact region, with Joukowsky's ``rho c Delta u`` (tested on falling
-  still water: within 11 % at 7.5 mm, first order in l0).  A steady pressure is unchanged (P^n
-  = P^{n+1} cancels), and the first step from t = 0, which has no history, is incompressible
-  (started from P_ALE = 0 instead, still water rings acoustically for more than a second).
-  Measured on the 4 mm dam break (P1 every 1 ms, the MPS first impact, 1 / 2 threads): noise
-  measure 0.31 / 0.29 of the MPS one (incompressible: 0.58 / 0.55), impulse -1.7 / +0.7 %
-  (-12 / -10 %), peak 9.5 kPa (13.1 kPa; MPS 10.4 / 11.0 kPa), 2.9 sub-flow iterations per
-  step instead of 9.3.  The choice of c, swept on that run (1 thread; c in m/s: noise ratio,
-  impulse): 5: 0.21, +18 %; 7.2: 0.25, +4.6 %; 9.6: 0.30, -3.2 %; 10: 0.31, -1.7 %; 14: 0.38,
-  -10 %; 20: 0.42, -11 %; 50: 0.68, -12 %.  In the T = 1.3 s sloshing tank (5 mm, 18 periods)
-  the residual about the 5 ms average during impacts is 0.32-0.46 of the MPS one at 10 m/s
-  (20 m/s: 0.62-1.07; incompressible 1.0-2.4), the largest P_ALE 9.0 and 13.6 kPa (MPS 18.2
-  and 14.1 kPa; incompressible 26.3 and 63.7 kPa), the impulse per period unchanged; the cost
-  is a lower 5 ms-averaged peak (per-period median 2.2-2.3 kPa against 2.3-3.6 kPa
-  incompressible and 3.3-3.8 kPa MPS) and acoustic ringing after each impact at the
-  quarter-wave period of the 6 cm layer, 4 h / c = 24 ms, by up to about 1 kPa (in the dam
-  break, P_ALE dips to -1 kPa at 0.8-0.85 s, after the second impact).  At T = 1.7 s the
-  residual is 0.6-1.0 of the MPS one (incompressible 1.3-2.1), single samples still reach
-  7.5-7.8 kPa (MPS 3.4-4.9 kPa).  At half the
-  time step (cfl 0.1; c = 9.6 m/s) the dam-break noise measure is 0.52 of the MPS one
-  (incompressible 1.26).
-- Poisson solve.  What is valid between the two solves of a step is reused: the neighbour list,
-  the matrix buffers, the solver's work space and the deflation aggregates of the MPS set-up
-  (the unknowns of eq. (10) include those of eq. (6); ``A Z`` and the coarse matrix are formed
-  from the eq. (10) matrix).  ``subflow.tolerance`` (default 1e-4) is looser than the MPS
-  solve's 1e-8: the sub-flow moves no particle, so its solve error cannot grow through the
-  chaotic particle motion; measured on the 4 mm dam break to 0.6 s, 1e-4 instead of 1e-8 leaves
-  the particles and the MPS pressure bit for bit the same and changes P_ALE at P1 by at most
-  0.0046 % of its peak, with 6.9 instead of 15.1 iterations per step (incompressible; with the
-  sound speed of 10 m/s: 0.019 % and 2.8 instead of 6.4 iterations, and 1e-3 would give
-  2.8 %).  The free-surface band
-  (below) and the matrix are made in the neighbour pass of :func:`pressure_system`.
-- Free surface band.  Nodes with a one-sided neighbourhood make the approximate projection of
-  eqs. (9)-(11) unstable: on a disordered arrangement the linear map ``u* -> u^{n+1}`` has
-  eigenvalues below -1 (measured -1.34 on the still-water column at l0 = 15 mm after 0.6 s),
-  localised at Dirichlet particles and the unknowns beside them.
-  ``subflow.surface_velocity: extrapolate`` (default) overwrites ``u_ALE`` on the band
-  (Dirichlet particles and unknowns with neighbourhood asymmetry above
-  ``subflow.surface_asymmetry``, default 0.1) by its weighted mean over the neighbours inside
-  the fluid, the free-surface velocity condition of grid methods
-  (MAC); with it the largest eigenvalue is 1.00-1.006.  ``particle`` sets ``u_ALE = u`` there
-  (the kinematic condition: nodes on the surface are material; it removed an earlier blow-up by
-  a factor of about 3 per step after 320 steps, but it feeds the particle jitter in: eigenvalues
-  up to 2.3), ``free`` leaves the band to eqs. (8)-(11).
-- Synchronisation.  ``u_ALE = u`` at t = 0; ``subflow.resync_interval`` steps (0 = never, the
-  default) re-synchronises it with the particle velocity; ``subflow.relaxation_time`` tau
-  (0 = off, the default) relaxes it towards the particle velocity on the time scale tau
-  (:func:`relax_towards_particles`).  The drift ``rms|u_ALE - u|`` is written
-  per output sample so its size stays visible.
-- Runaway particles.  In splashes and thin sheets the approximate projection can still amplify
-  u_ALE locally.  :func:`reset_runaways` sets ``u_ALE = u`` on a runaway particle, with the
-  limit ``subflow.reset_deviation`` (default 1.0) reference speeds ``sqrt(2 g H)``; the count is
-  written per sample (``subflow_resets``).  Without it the dam break (l0 = 4 mm) stopped at
-  0.32 s and the T = 1.3 s sloshing tank (5 mm) at 4.2 s; with it both complete.  Runaway
-  means ``subflow.reset_criterion: speed`` (default): ``|u_ALE| > |u| + limit``, a sub-flow
-  faster than the particle.  ``deviation``, ``|u_ALE - u| > limit``, also resets the sub-flow
-  that eq. (10) has just stopped at a wall while the MPS particles still arrive at 2-3 m/s, and
-  every such reset hands the arriving momentum back for the next step to stop again: on the
-  4 mm dam break to 1 s it reset 1,501 particles (``speed``: 124), and over the first impact at
-  P1 its residual was 1.8 times the MPS one in pascals (``speed``: 0.72 times), its noise
-  measure 0.71 of the MPS one (``speed``: 0.58) and its impulse 22 % low (``speed``: 12 %).
-
-Status (measured, issue 3): the still-water column is stable and smooth (P_ALE within 0.2 % of
-rho g (h - y) with the surface h it shows, temporal standard deviation a small fraction of the
-MPS pressure's over [1, 4] s, see tests/test_subflow_hydrostatic.py).  At the dam-break impact
-P_ALE meets the issue's noise measure (at most 1/3 of the MPS one) and impulse (within 10 %)
-with the sub-flow sound speed above; incompressible, what is left is the impact onset: in the
-first 20 ms (per step, 4 mm) the P_ALE residual was 3.0 kPa against 2.6 kPa, from single-step
-spikes as fluid arrives at the wall and from changes of the Dirichlet set beside the probe (36 %
-of the residual energy in 3.5 % of the steps).  Tried against it, incompressible, and not kept
-(per step, 4 mm, residual against 1.06 kPa with the defaults): a free-slip wall in eq. (9),
-surface_set ``mps``, hole_density 0.8 (none lowered it by more than 13 %), the band extrapolated
-over 2.1 l0 instead of 4 l0 (1.8 kPa), ``surface_velocity: particle`` (3.2 kPa), no convection
-term (1.3 kPa).  At a spike (4 mm, t = 0.261 s) the fluid beside the wall at P1 runs up it at
-2-4 m/s while its u_ALE still points into the wall at about 1 m/s, the wall particles there
-carry about 30 kPa of P_ALE, and the fluid particles touching the wall are Dirichlet (n*/n0 =
-0.88-0.90): the pressure falls from 30 kPa to zero within one spacing.
-
-One step from rest (issue 3; "to round-off" withdrawn by issue 17, decision 3).  One sub-flow
-step on the resting initial lattice of the still-water column does not leave u_ALE at rest: its
-largest component is 0.350, 0.356 and 0.361 g dt at l0 = H/20, H/40 and H/80 (in the bottom
-corners), 0.121, 0.119 and 0.185 g dt at least H/4 from the walls and the surface; it does not
-shrink with l0 (tests/test_subflow_hydrostatic.py pins these levels).  Why it is not round-off:
-the Laplacian of eq. (10) is that of eq. (3), not the product D G of the divergence of eq. (9)
-and the gradient of eq. (11).  Its truncated stencils at the surface and at the walls are not
-zero on a linear field, while the divergence of the uniform u* there is zero (surface) or not
-(walls, which carry zero velocity), so the hydrostatic pressure does not solve eq. (10) on that
-lattice and the first P_ALE is only approximately hydrostatic; later steps correct it (the
-settled averages above).  The exact projection does not help either: with eq. (10) built as
-D G from the corrected operators (a scipy prototype on the H/40 lattice, 1,874 unknowns, direct
-solve, not committed) one step leaves 0.0023 g dt (at the Dirichlet particles in the top
-corners), but P_ALE on the wall particles is not determined by it (up to 1.4e9 Pa, against
-3 kPa hydrostatic) and reaches 0.83 MPa at the fluid particles in the corners; G also has the
-checkerboard null space of wide gradient stencils (|G (-1)^(i+j)| = 1e-12 in the interior).
-The probes read the wall pressure, so D G would need a sub-flow wall condition of its own (a
-Neumann wall pressure) instead of the MPS step's.
+- Arrangement: every operator of a step on ``r^n``, as eq. (9) prints.
+- Node velocity in eq. (8): ``u^{n+1}``, the velocity with which the nodes travel over the step
+  (``subflow.node_velocity``).
+- Free surface: the Dirichlet particles of eq. (6) without the holes of the jittering interior
+  (``subflow.surface_set: open``, :func:`surface_set`).
+- Operators: convection by eq. (1) over the fluid neighbours with the local weight sum;
+  viscosity by eq. (3) with the walls at rest; divergence eq. (9) and the gradient of eq. (11)
+  over fluid and walls with ``P_j - P_i``, with the moment-matrix correction that makes them
+  exact for linear fields (``subflow.operators: corrected``; the sums are those of
+  :mod:`solver.operators`).
+- Poisson matrix: eq. (10) with the Laplacian of eq. (3) and, our addition, the compressibility
+  term ``(P^{n+1} - P^n) / (c dt)^2`` (``subflow.sound_speed``, :func:`add_pressure_history`);
+  the first step from t = 0 is incompressible.
+- Poisson solve: the neighbour list, matrix buffers, solver work space and deflation aggregates
+  of the MPS step are reused, at a looser tolerance (``subflow.tolerance``).
+- Free-surface band: ``u_ALE`` on the band is the weighted mean over the neighbours inside the
+  fluid (``subflow.surface_velocity: extrapolate``, :func:`extrapolate_band`).
+- Synchronisation: ``u_ALE = u`` at t = 0; optionally re-synchronised every
+  ``subflow.resync_interval`` steps or relaxed towards the particle velocity on the time scale
+  ``subflow.relaxation_time`` (:func:`relax_towards_particles` and its variants).
+- Runaway particles: ``u_ALE = u`` where the sub-flow is faster than the particle by more than
+  ``subflow.reset_deviation`` reference speeds (:func:`reset_runaways`).
 """
 
 import numba

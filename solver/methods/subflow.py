@@ -1,8 +1,8 @@
 """The present method (Sueyoshi et al.): the MPS step of eqs. (1)-(7) moves the particles, and
 an auxiliary sub-flow field (eqs. 8-11) on the same particle arrangement gives the reported
 pressure ``P_ALE``; the sub-flow never moves a particle.  The kernels, and the choices the paper
-leaves open, are in :mod:`solver.subflow`; the MPS pressure of the same run is reported beside
-``P_ALE`` (``pressure_mps``).
+leaves open, are in :mod:`solver.subflow` (measured: docs/subflow.md); the MPS pressure of the
+same run is reported beside ``P_ALE`` (``pressure_mps``).
 """
 
 import time as wallclock
@@ -21,14 +21,14 @@ SUBFLOW_SCHEMA = mapping(
         "node_velocity": enum(
             "Particle (node) velocity in the convection term of eq. (8): new = u^{n+1}, "
             "the velocity with which the nodes travel over the step (eq. 7); old = u^n. "
-            "Project choice, see solver.subflow.",
+            "Project choice, docs/subflow.md.",
             ["new", "old"],
             "new",
         ),
         "normalisation": enum(
             "Denominator of the divergence eq. (9) and the gradient of eq. (11): n0, as "
             "in the Laplacian of eq. (10), or local, the sum of weights printed in "
-            "eqs. (1) and (9). Chosen by measurement, see solver.subflow.",
+            "eqs. (1) and (9). Chosen by measurement, docs/subflow.md.",
             ["n0", "local"],
             "n0",
         ),
@@ -36,14 +36,14 @@ SUBFLOW_SCHEMA = mapping(
             "Use the neighbourhood minimum pressure as the reference of eq. (1) in "
             "eq. (11), as the MPS step does; false uses P_i as printed (needed by the "
             "corrected operators, which are exact only with P_i). Chosen by measurement, "
-            "see solver.subflow.",
+            "docs/subflow.md.",
             False,
         ),
         "operators": enum(
             "Divergence of eq. (9) and pressure gradient of eq. (11): mps = as printed "
             "(eqs. 9 and 1); corrected = the same sums with the moment-matrix correction, "
             "exact for linear fields on any arrangement. Chosen by measurement, see "
-            "solver.subflow.",
+            "docs/subflow.md.",
             ["mps", "corrected"],
             "corrected",
         ),
@@ -55,7 +55,7 @@ SUBFLOW_SCHEMA = mapping(
             "of u_ALE over the neighbours inside the fluid (the particle velocity where "
             "there are none); particle = the particle velocity (nodes on the surface are "
             "material); free = left to eqs. (8)-(11). Chosen by measurement, see "
-            "solver.subflow.",
+            "docs/subflow.md.",
             ["extrapolate", "particle", "free"],
             "extrapolate",
         ),
@@ -64,7 +64,7 @@ SUBFLOW_SCHEMA = mapping(
             "open = those of them with no neighbour within re_gradient inside the cone "
             "of half-angle surface_cone around the direction where their neighbourhood "
             "is thinnest, so that holes in the jittering interior are not pressure "
-            "sinks. Chosen by measurement, see solver.subflow.",
+            "sinks. Chosen by measurement, docs/subflow.md.",
             ["open", "mps"],
             "open",
         ),
@@ -84,7 +84,7 @@ SUBFLOW_SCHEMA = mapping(
         "surface_asymmetry": number(
             "A fluid particle whose neighbourhood asymmetry |sum w e_ij| / sum w exceeds "
             "this counts as on the surface for surface_velocity (0 = full neighbourhood, "
-            "about 0.4 at a flat surface). Chosen by measurement, see solver.subflow.",
+            "about 0.4 at a flat surface). Chosen by measurement, docs/subflow.md.",
             minimum=0,
             maximum=1,
             default=0.1,
@@ -92,14 +92,14 @@ SUBFLOW_SCHEMA = mapping(
         "reset_deviation": number(
             "Set u_ALE = u on a runaway particle (reset_criterion), with this times "
             "the reference speed sqrt(2 g H) as the limit (0 = never). Chosen by "
-            "measurement, see solver.subflow.",
+            "measurement, docs/subflow.md.",
             minimum=0,
             default=1.0,
         ),
         "reset_criterion": enum(
             "Runaway particle: speed = |u_ALE| exceeds |u| by more than the limit (a "
             "sub-flow stopped at a wall is not reset); deviation = |u_ALE - u| exceeds "
-            "the limit. Chosen by measurement, see solver.subflow.",
+            "the limit. Chosen by measurement, docs/subflow.md.",
             ["speed", "deviation"],
             "speed",
         ),
