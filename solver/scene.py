@@ -12,6 +12,7 @@ import json
 import os
 import re
 from collections.abc import Iterable, Mapping
+from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +31,8 @@ __all__ = [
     "validate_scene",
 ]
 
-SCENES_DIR = Path(__file__).resolve().parents[1] / "data" / "scenes"
+SCENES_DIR = Path(files("solver.data") / "scenes")
+"""The built-in scenes (``data/scenes/``, package data of ``solver.data``)."""
 
 WHAT = "scene"
 MIN_PARTICLES_ACROSS = 4

@@ -21,10 +21,10 @@ from conftest import config_node, config_paths
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from solver.analysis.config_check import StudyConfigError, validate_study_config
 from solver.cli import EXIT_BAD_INPUT, main
 from solver.scene import load_scene
 from solver.schema import ConfigError
+from study.config_check import StudyConfigError, validate_study_config
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = yaml.safe_load((ROOT / "data" / "scenes" / "dambreak.yaml").read_text())

@@ -18,7 +18,8 @@ import numba
 import pandas as pd
 import yaml
 
-from solver.analysis import statistics, study
+import study
+from solver.analysis import statistics
 from solver.simulation import run
 
 ROOT = Path(__file__).resolve().parents[1]

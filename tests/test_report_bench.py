@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 
-from solver.analysis import report
+from study import report
 
 
 def _write(path, records):

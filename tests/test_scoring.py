@@ -136,7 +136,7 @@ def synthetic_run(path, scene_name="sloshing_T1.3", periods=18):
 def test_score_run_and_the_command_line(tmp_path, capsys):
     import xarray as xr
 
-    from solver.analysis import study
+    import study
 
     run = synthetic_run(tmp_path / "run.nc")
     with xr.open_dataset(run) as ds:
@@ -162,7 +162,7 @@ def test_score_run_and_the_command_line(tmp_path, capsys):
 def test_the_report_table_names_each_pressure_and_wall():
     import pandas as pd
 
-    from solver.analysis import report
+    from study import report
 
     def row(method, statistic, median, members=1, spread=float("nan")):
         return {
@@ -207,7 +207,7 @@ def test_bin_means_need_a_sample_in_every_bin():
 def test_fig6_draws_the_scored_curves_and_the_trace(tmp_path):
     import pandas as pd
 
-    from solver.analysis import plots
+    from study import plots
 
     run = synthetic_run(tmp_path / "run.nc")
     plots.fig6_measured([str(run)], tmp_path / "fig6", "Fig. 6", "sloshing_T1.3")

@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from solver.analysis import study
+import study
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = yaml.safe_load((ROOT / "workflow" / "config" / "config.yaml").read_text())

@@ -23,7 +23,7 @@ import xarray as xr
 import yaml
 
 import solver
-from solver.analysis import study
+import study
 from solver.output import read_checkpoint
 from solver.scene import load_scene
 

@@ -14,6 +14,7 @@ source.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +22,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-EXPERIMENTS_DIR = Path(__file__).resolve().parents[2] / "data" / "experiments"
+EXPERIMENTS_DIR = Path(files("solver.data") / "experiments")
 """Default folder searched for measured series."""
 
 REQUIRED_METADATA_KEYS = (

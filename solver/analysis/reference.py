@@ -19,6 +19,7 @@ Sources
 
 from __future__ import annotations
 
+from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
@@ -29,8 +30,8 @@ from numpy.typing import ArrayLike
 
 from solver.analysis.theory import STANDARD_GRAVITY, column_height_nondim, surge_front_nondim
 
-REFERENCE_DIR = Path(__file__).resolve().parents[2] / "data" / "reference"
-"""Folder holding the reference data sets."""
+REFERENCE_DIR = Path(files("solver.data") / "reference")
+"""Folder holding the reference data sets (``data/reference/``, package data of ``solver.data``)."""
 
 MARTIN_MOYCE_COLUMN_WIDTH = 0.05715
 """Martin & Moyce (1952) column width a = 2.25 in, in m."""

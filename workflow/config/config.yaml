@@ -1,4 +1,4 @@
-# Study configuration, validated against workflow/config/config.schema.yaml (unknown keys are
+# Study configuration, validated against workflow/study/config.schema.yaml (unknown keys are
 # rejected). Pick a variant with `snakemake -j2 --config study=quick` (default: `default`).
 # Spacings are in mm; a run writes results/<case>/<method>/l0_<mm>/.
 #

@@ -4,8 +4,8 @@ import math
 
 from snakemake.exceptions import WorkflowError
 
-from solver.analysis.config_check import StudyConfigError, validate_study_config
-from solver.analysis.study import spacing_label
+from study.cases import spacing_label
+from study.config_check import StudyConfigError, validate_study_config
 
 
 configfile: "workflow/config/config.yaml"
@@ -130,7 +130,7 @@ def figure_outputs(stem, caption, category):
 
 def _estimated_particle_steps(case, l0_mm):
     """Rough cost model for `resources`: particles x steps from the scene geometry."""
-    from solver.analysis.study import build_scene
+    from study.cases import build_scene
 
     scene = build_scene(case, "original", float(l0_mm))
     l0 = scene["resolution"]["l0"]

@@ -1,5 +1,5 @@
 # Solver runs: one job per (case, method, spacing), which also writes the run's summary (status,
-# cost, metrics: solver.analysis.study), its load statistics (solver.analysis.statistics) and,
+# cost, metrics: the study package), its load statistics (solver.analysis.statistics) and,
 # for sloshing, its per-period peaks and phase-averaged pressure. An unstable run
 # is data: the job succeeds and the netCDF's `status` says why and when the run stopped; only a
 # crash fails the job.

@@ -4,7 +4,8 @@ import json
 
 import pandas as pd
 
-from solver.analysis import statistics, study
+import study
+from solver.analysis import statistics
 
 sm = snakemake  # noqa: F821
 summaries, run_stats = [], []

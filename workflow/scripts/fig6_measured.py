@@ -1,6 +1,6 @@
 """Fig. 6 style: P1 of both methods against the measured trace, scored over periods 13-18."""
 
-from solver.analysis import plots
+from study import plots
 
 sm = snakemake  # noqa: F821
 plots.fig6_measured(

@@ -4,7 +4,7 @@ import json
 
 import pandas as pd
 
-from solver.analysis import study
+import study
 
 sm = snakemake  # noqa: F821
 tables = []

@@ -1,6 +1,6 @@
 """Probe pressure history, original vs present (Fig. 3, 6, 7 style) from the run files."""
 
-from solver.analysis import plots
+from study import plots
 
 sm = snakemake  # noqa: F821
 plots.pressure_history(

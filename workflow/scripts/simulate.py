@@ -21,7 +21,7 @@ from pathlib import Path  # noqa: E402
 
 import xarray as xr  # noqa: E402
 
-from solver.analysis import study  # noqa: E402
+import study  # noqa: E402
 from solver.output import (  # noqa: E402
     read_checkpoint,
     split_snapshots,

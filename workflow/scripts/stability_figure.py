@@ -2,7 +2,7 @@
 
 import pandas as pd
 
-from solver.analysis import plots
+from study import plots
 
 sm = snakemake  # noqa: F821
 plots.stability_figure(

@@ -4,8 +4,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from solver.analysis import report, statistics
+from solver.analysis import statistics
 from solver.output import git_revision
+from study import report
 
 sm = snakemake  # noqa: F821
 names = ("runs", "ensemble", "convergence", "work_precision", "stability", "peaks", "regression")

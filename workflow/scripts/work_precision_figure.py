@@ -2,7 +2,7 @@
 
 import pandas as pd
 
-from solver.analysis import plots
+from study import plots
 
 sm = snakemake  # noqa: F821
 plots.work_precision_figure(pd.read_csv(sm.input.points), sm.output.png.removesuffix(".png"))

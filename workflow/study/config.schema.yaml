@@ -100,7 +100,7 @@ $defs:
             minItems: 1
             uniqueItems: true
             items: {type: string}
-            description: Statistics compared (names of solver.analysis.study.run_statistics).
+            description: Statistics compared (names of study.run_statistics).
   case:
     type: object
     additionalProperties: false
@@ -112,7 +112,7 @@ $defs:
       scene: {type: string, description: Built-in scene name or YAML path.}
       kind:
         enum: [dambreak, lobovsky, sloshing, hydrostatic]
-        description: Which metrics apply (solver.analysis.study.case_metrics).
+        description: Which metrics apply (study.case_metrics).
       probe: {type: string, description: Probe whose pressure is analysed.}
       spacings_mm:
         type: array
@@ -131,7 +131,7 @@ $defs:
         default: 1
         description: >-
           Ensemble members of every run of the case: member 0 the exact lattice, member k a
-          start perturbation of 1e-6 l0 with seed k (solver.analysis.study.run_overrides).
+          start perturbation of 1e-6 l0 with seed k (study.run_overrides).
       member_spacings_mm:
         type: array
         minItems: 1

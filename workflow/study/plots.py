@@ -21,7 +21,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from solver.analysis import experiments, reference, study, theory  # noqa: E402
+from solver.analysis import experiments, reference, theory  # noqa: E402
+from study import metrics  # noqa: E402
 
 METHOD_LABEL = {"original": "original MPS", "subflow": "present (sub-flow)"}
 METHOD_COLOUR = {"original": "tab:blue", "subflow": "tab:red"}
@@ -47,7 +48,7 @@ def _status_note(ds) -> str:
     status = ds.attrs.get("status", "?")
     if status == "completed":
         return ""
-    when = study.parse_status(status)["failure_time_s"]
+    when = metrics.parse_status(status)["failure_time_s"]
     return f" [unstable at t={when:.3g} s]" if np.isfinite(when) else f" [{status[:40]}]"
 
 
@@ -55,7 +56,7 @@ def _robust_ylim(runs, probe):
     """y-limits: the full range of the completed runs (an unstable run's blow-up would flatten
     everything else); with no completed run, up to the 99th percentile of all samples."""
     done = [ds for ds in runs if ds.attrs.get("status") == "completed"]
-    series = [study._probe_series(ds, probe)[1] for ds in (done or runs)]
+    series = [metrics._probe_series(ds, probe)[1] for ds in (done or runs)]
     values = np.concatenate(series) if series else np.zeros(0)
     values = values[np.isfinite(values)]
     if values.size == 0:
@@ -87,7 +88,7 @@ def fig1_dambreak(run_files, particle_files, stem) -> None:
     rows = []
     for i, s in enumerate(snaps):
         scene = _scene(s)
-        a, _ = study._column(scene)
+        a, _ = metrics._column(scene)
         factor = theory.dambreak_scales(a).surge_time_factor
         for j in range(ncols):
             ax = fig.add_subplot(grid[i, j])
@@ -136,7 +137,7 @@ def fig1_dambreak(run_files, particle_files, stem) -> None:
     ax_col.plot(table6["tau"], table6["H"], "ko", ms=4, label="Martin & Moyce (1952)")
     for ds in runs:
         scene = _scene(ds)
-        a, n2 = study._column(scene)
+        a, n2 = metrics._column(scene)
         t = ds["time"].values
         style = {
             "color": METHOD_COLOUR[ds.attrs["method"]],
@@ -201,7 +202,7 @@ def pressure_history(run_files, probe, stem, title, t_window=None, measured_case
     when ``data/experiments/`` has no measured series for ``measured_case`` (one that exists
     is scored and drawn by :func:`fig6_measured`). For a sloshing tank a second
     panel shows the phase-averaged pressure over the analysed periods
-    (:func:`study.phase_average_of_case`): the mean of the members and the band of their
+    (:func:`metrics.phase_average_of_case`): the mean of the members and the band of their
     range (one member: mean +- the standard deviation over the periods)."""
     runs = [_open(f) for f in run_files]
     groups = _by_method(runs)
@@ -215,14 +216,14 @@ def pressure_history(run_files, probe, stem, title, t_window=None, measured_case
     rows = []
     for method, members in groups.items():
         colour = METHOD_COLOUR[method]
-        t, p = study._probe_series(members[0], probe)
+        t, p = metrics._probe_series(members[0], probe)
         keep = np.ones(t.size, bool)
         if t_window is not None:
             keep = (t >= t_window[0]) & (t <= t_window[1])
         label = f"{_label(members[0])}, l0={members[0].attrs['l0'] * 1000:g} mm"
         if len(members) > 1:
             others = np.array(
-                [np.interp(t, *study._probe_series(ds, probe), right=np.nan) for ds in members]
+                [np.interp(t, *metrics._probe_series(ds, probe), right=np.nan) for ds in members]
             )
             low, high = np.nanmin(others, axis=0), np.nanmax(others, axis=0)
             ax.fill_between(t[keep], low[keep], high[keep], color=colour, alpha=0.25, lw=0)
@@ -265,9 +266,9 @@ def pressure_history(run_files, probe, stem, title, t_window=None, measured_case
     if limits is not None:
         ax.set_ylim(*limits)
         off = [
-            f"{_label(ds)}: max {np.nanmax(study._probe_series(ds, probe)[1]):.3g} Pa"
+            f"{_label(ds)}: max {np.nanmax(metrics._probe_series(ds, probe)[1]):.3g} Pa"
             for ds in runs
-            if np.nanmax(study._probe_series(ds, probe)[1], initial=0.0) > limits[1]
+            if np.nanmax(metrics._probe_series(ds, probe)[1], initial=0.0) > limits[1]
         ]
         if off:
             ax.text(
@@ -287,7 +288,7 @@ def _phase_panel(ax, method, members, probe) -> pd.DataFrame:
     """The phase-averaged probe pressure of a method's members with its band (see
     :func:`pressure_history`); returns the data drawn."""
     case = {"kind": "sloshing", "probe": probe}
-    curves = [study.phase_average_of_case(ds, case) for ds in members]
+    curves = [metrics.phase_average_of_case(ds, case) for ds in members]
     curves = [c for c in curves if len(c)]
     if not curves:
         ax.text(0.5, 0.5, f"{METHOD_LABEL[method]}: no analysed period", transform=ax.transAxes)
@@ -352,7 +353,7 @@ def fig6_measured(run_files, stem, title, measured_case) -> None:
             if method not in groups or variable not in groups[method][0]:
                 continue
             ds = groups[method][0]
-            t, p = study._probe_series(ds, probe, variable)
+            t, p = metrics._probe_series(ds, probe, variable)
             period = float(_scene(ds)["motion"]["period"])
             colour = METHOD_COLOUR[method]
             if measured is None or not scoring.scorable(t, period):

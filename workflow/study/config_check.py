@@ -1,14 +1,15 @@
 """Validation of the study configuration (workflow/config/config.yaml) with one-line errors.
 
-The JSON schema ``workflow/config/config.schema.yaml`` is applied with Snakemake's
-``snakemake.utils.validate`` (which also fills the schema defaults); its multi-line report is cut
-to the one line that names the key, the value and the rule.  The workflow (``common.smk``) and the
-fuzz tests call the same function.
+The JSON schema ``config.schema.yaml`` (beside this module, package data of :mod:`study`) is
+applied with Snakemake's ``snakemake.utils.validate`` (which also fills the schema defaults); its
+multi-line report is cut to the one line that names the key, the value and the rule.  The
+workflow (``common.smk``) and the fuzz tests call the same function.
 """
 
-from pathlib import Path
+from importlib.resources import files
 
-SCHEMA = Path(__file__).resolve().parents[2] / "workflow" / "config" / "config.schema.yaml"
+SCHEMA = files("study") / "config.schema.yaml"
+"""The study configuration's JSON schema (found as package data, installed or editable)."""
 
 
 class StudyConfigError(ValueError):
