@@ -5,9 +5,8 @@ import math
 from snakemake.exceptions import WorkflowError
 
 from solver.methods import METHODS
-
-from solver.analysis.config_check import StudyConfigError, validate_study_config
-from solver.analysis.study import spacing_label
+from study.cases import spacing_label
+from study.config_check import StudyConfigError, validate_study_config
 
 
 configfile: "workflow/config/config.yaml"
@@ -54,7 +53,7 @@ REGRESSION = VARIANT["regression"]
 
 def _members(case, spec, members):
     """Ensemble members ``<case>_member<k>`` of a case: the same spec with ``member`` k (a
-    start perturbation with seed k, solver.analysis.study.run_overrides); member 0 is the case
+    start perturbation with seed k, study.cases.run_overrides); member 0 is the case
     itself. Baseline members (seeds from BASELINE_SEED) run only at the regression spacing."""
     return {f"{case}_member{k}": {**spec, "member": k, "ensemble": case} for k in members}
 
@@ -135,8 +134,8 @@ _RUN_SCENES = {}
 
 
 def _scene_of(wildcards):
-    """The resolved scene of one run (solver.analysis.study.build_scene)."""
-    from solver.analysis.study import build_scene
+    """The resolved scene of one run (study.cases.build_scene)."""
+    from study.cases import build_scene
 
     key = (wildcards.case, wildcards.method, wildcards.l0)
     if key not in _RUN_SCENES:

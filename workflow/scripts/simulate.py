@@ -15,7 +15,7 @@ holds another scene (the case changed since) is stale and the run starts afresh
 
 import json
 
-from solver.analysis import study
+import study
 from solver.runner import run_to_files
 from solver.scene import load_scene
 
