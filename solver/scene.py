@@ -61,9 +61,9 @@ SCENE_SCHEMA: dict[str, Any] = mapping(
         "name": {"type": "string", "description": "Scene name."},
         "description": {"type": "string", "description": "Free text."},
         "method": enum(
-            "Pressure method: "
-            + ", ".join(f"{name} ({cls.label})" for name, cls in METHODS.items())
-            + " (solver.methods).",
+            "Pressure method, one of the registered ones (solver.methods): "
+            + ", ".join(METHODS)
+            + ".",
             list(METHODS),
             "original",
         ),

@@ -108,7 +108,7 @@ class OriginalMethod(Method):
     """The MPS step of eqs. (4)-(7); the pressure it reports is that of eq. (6)."""
 
     name = "original"
-    label = "MPS"
+    label = "original MPS"
     # measured with tracemalloc over a 0.02 s dam break at l0 = 2 mm (docs/performance.md)
     bytes_per_particle = 2048
     schema_pieces = {"mps": MPS_SCHEMA, "collision": COLLISION_SCHEMA}

@@ -164,7 +164,7 @@ class SubflowMethod(OriginalMethod):
     """The MPS step, then one sub-flow step on its arrangement ``r^n`` (eqs. 8-11)."""
 
     name = "subflow"
-    label = "sub-flow"
+    label = "present (sub-flow)"
     # measured with tracemalloc over a 0.02 s dam break at l0 = 2 mm (docs/performance.md): the
     # two pressure solves share one matrix and one solver
     bytes_per_particle = 2560

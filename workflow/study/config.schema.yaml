@@ -29,7 +29,8 @@ $defs:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {enum: [original, subflow]}
+        # the registered methods (solver.methods.METHODS), checked by study.config_check
+        items: {type: string}
       threads:
         type: integer
         minimum: 1

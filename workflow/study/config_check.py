@@ -36,7 +36,15 @@ def validate_study_config(config, schema=SCHEMA):
             f"config error: study={config.get('study')!r} is not one of {names} "
             "(workflow/config/config.yaml)"
         )
+    from solver.methods import METHODS
+
     for name, variant in variants.items():
+        for i, method in enumerate(variant["methods"]):
+            if method not in METHODS:
+                raise StudyConfigError(
+                    f"config error: variants.{name}.methods.{i} = {method!r} is not a "
+                    f"registered method: one of {', '.join(METHODS)} (solver.methods)"
+                )
         cases = variant["cases"]
         for case, spec in cases.items():
             extra = set(map(float, spec.get("member_spacings_mm", []))) - set(

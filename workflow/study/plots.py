@@ -22,10 +22,11 @@ import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from solver.analysis import experiments, reference, theory  # noqa: E402
+from solver.methods import METHODS  # noqa: E402
 from study import metrics  # noqa: E402
 
-METHOD_LABEL = {"original": "original MPS", "subflow": "present (sub-flow)"}
-METHOD_COLOUR = {"original": "tab:blue", "subflow": "tab:red"}
+METHOD_LABEL = {name: cls.label for name, cls in METHODS.items()}
+METHOD_COLOUR = dict(zip(METHODS, ["tab:blue", "tab:red", "tab:green", "tab:purple"], strict=False))
 
 
 def save(fig, stem: str | Path, data: pd.DataFrame) -> None:
