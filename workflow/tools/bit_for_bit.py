@@ -15,13 +15,12 @@ attributes are compared with those keys left out of the after scene (they must b
 pressure solver, the three motion kinds, snapshots and wall forces) through ``solver.run`` and
 writes one netCDF per scene: the fast check between refactor steps.
 
-``study`` checks out both revisions into WORK_DIR (``git worktree``), runs the quick study
-(``snakemake -j2 --config study=quick``) in each with that revision's solver on PYTHONPATH and
-compares their ``results/`` trees.
+``study`` checks out both revisions into WORK_DIR (``git worktree``), installs each into its
+own virtual environment, runs the quick study (``snakemake -j2 --config study=quick``) in each
+and compares their ``results/`` trees.
 """
 
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -228,6 +227,9 @@ def scenes(out_dir):
 
 
 def study(rev_before, rev_after, work_dir, *new_keys):
+    """The quick study at two revisions, each in its own worktree and virtual environment (the
+    revision installed editable over the system's packages, so that its own solver, study
+    package and packaged data are the ones imported), then :func:`compare` of the results."""
     work_dir = Path(work_dir).resolve()
     repo = Path(__file__).resolve().parents[2]
     for label, rev in (("before", rev_before), ("after", rev_after)):
@@ -236,9 +238,18 @@ def study(rev_before, rev_after, work_dir, *new_keys):
             subprocess.run(
                 ["git", "-C", str(repo), "worktree", "add", "--detach", str(tree), rev], check=True
             )
-        env = os.environ | {"PYTHONPATH": str(tree)}
+        venv = tree / ".venv-bit-for-bit"
+        python = venv / "bin" / "python"
+        if not python.exists():
+            subprocess.run(
+                [sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True
+            )
+            subprocess.run(
+                [str(python), "-m", "pip", "install", "-q", "--no-deps", "-e", str(tree)],
+                check=True,
+            )
         subprocess.run(
-            ["snakemake", "-j2", "--config", "study=quick"], cwd=tree, env=env, check=True
+            [str(python), "-m", "snakemake", "-j2", "--config", "study=quick"], cwd=tree, check=True
         )
     return compare(work_dir / "before" / "results", work_dir / "after" / "results", *new_keys)
 
