@@ -108,6 +108,7 @@ def test_defaults_filled():
         "re_laplacian": 4.0,
         "surface_beta": 0.97,
         "relaxation": 0.2,
+        "source": "paper",
         "compressibility": 0.45e-9,
         "gradient_normalisation": "n0",
         "gradient_minimum_pressure": True,
@@ -580,7 +581,7 @@ def test_mutations_give_valid_scene_or_one_line_error(data):
 
 
 def test_pressure_solver_choices_are_the_implemented_solvers():
-    # the schema lists the names without importing the numba kernels; it must not drift
+    # the schema's list is written out in the pressure package; it must not drift
     from solver.pressure import SOLVERS
 
     method = SCENE_SCHEMA["properties"]["pressure_solver"]["properties"]["method"]
