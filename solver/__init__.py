@@ -9,6 +9,6 @@ paper's *present* method, which adds an auxiliary sub-flow pressure computation 
 
 from solver.scene import load_scene
 from solver.simulation import run
+from solver.version import __version__
 
-__all__ = ["load_scene", "run"]
-__version__ = "0.1.0"
+__all__ = ["__version__", "load_scene", "run"]

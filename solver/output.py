@@ -10,8 +10,8 @@ import numba
 import numpy as np
 import xarray as xr
 
-import solver
 from solver.config import resolve
+from solver.version import __version__
 
 TIMERS = ("neighbours", "explicit", "pressure_assembly", "pressure_solve", "subflow", "output")
 
@@ -180,7 +180,7 @@ class Recorder:
             "l0": sc.resolution.l0,
             "l0_units": "m",
             "scene_json": json.dumps(self.scene, sort_keys=True),
-            "solver_version": f"{solver.__version__}+{git_revision()}",
+            "solver_version": f"{__version__}+{git_revision()}",
             "numba_threads": int(numba.get_num_threads()),
             "steps": int(steps),
             "wall_time_s": float(wall_time),
