@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pandas as pd
 import yaml
-from solver.analysis.study import build_scene
 
 from solver.analysis.statistics import scene_fingerprint
+from study.cases import build_scene
 
 ROOT = Path(__file__).resolve().parents[2]
 BASELINES = ROOT / "data" / "baselines" / "statistics.csv"
