@@ -110,7 +110,8 @@ class Simulation:
         """Advance by ``dt`` with the scene's method.
 
         Returns (iterations, residual, vmax) of the particle pressure solve and the largest
-        particle speed; every solve of the step is in ``method.solves()``.
+        particle speed; every solve of the step is in ``method.solves()``.  For the benchmark and
+        the tests, which take steps one by one; the loop of :meth:`run` asks the method itself.
         """
         iterations, vmax = self.method.step(t, dt, timers)
         return iterations, self.method.solves()[0].residual, vmax
@@ -298,7 +299,7 @@ class Simulation:
         last_report = last_checkpoint = started
         while loop.next_sample < recorder.n_samples and loop.status == "completed":
             dt = self.next_dt(loop.vmax)
-            iterations, residual, loop.vmax = self.step(loop.t, dt, timers)
+            iterations, loop.vmax = self.method.step(loop.t, dt, timers)
             t_previous = loop.t
             loop.t = t = loop.t + dt
             loop.steps += 1
@@ -347,7 +348,7 @@ class Simulation:
             # averages since the previous sample; several samples may fall in one step when the
             # output interval is shorter than dt: they share them
             mean_iterations = loop.iterations_since / loop.steps_since
-            method_interval = self.method.interval(loop.steps_since)
+            method_interval = None  # the method's averages, asked once a sample falls here
             sampled = False
             while loop.next_sample < recorder.n_samples and t >= loop.next_sample * interval - eps:
                 k = loop.next_sample
@@ -360,6 +361,8 @@ class Simulation:
                         + weight * (loop.forces_current - loop.forces_previous),
                     )
                 self.measure(recorder, k, dt, mean_iterations)
+                if method_interval is None:
+                    method_interval = self.method.interval(loop.steps_since)
                 recorder.record_diagnostics(k, **method_interval)
                 recorder.speed_limited[k] = loop.limited_since
                 recorder.wall_corrected[k] = self.wall_corrected
