@@ -110,8 +110,7 @@ class Simulation:
         """Advance by ``dt`` with the scene's method.
 
         Returns (iterations, residual, vmax) of the particle pressure solve and the largest
-        particle speed; every solve of the step is in ``method.solves()``.  For the benchmark and
-        the tests, which take steps one by one; the loop of :meth:`run` asks the method itself.
+        particle speed; every solve of the step is in ``method.solves()``.
         """
         iterations, vmax = self.method.step(t, dt, timers)
         return iterations, self.method.solves()[0].residual, vmax
@@ -299,7 +298,7 @@ class Simulation:
         last_report = last_checkpoint = started
         while loop.next_sample < recorder.n_samples and loop.status == "completed":
             dt = self.next_dt(loop.vmax)
-            iterations, loop.vmax = self.method.step(loop.t, dt, timers)
+            iterations, _, loop.vmax = self.step(loop.t, dt, timers)
             t_previous = loop.t
             loop.t = t = loop.t + dt
             loop.steps += 1
