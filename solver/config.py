@@ -58,9 +58,14 @@ def _camel(path):
     return "".join(part.replace("_", " ").title().replace(" ", "") for part in path)
 
 
-def _field_type(schema):
+def _kinds(schema):
+    """The JSON types a schema allows, as a list."""
     kinds = schema.get("type")
-    kinds = [kinds] if isinstance(kinds, str) else list(kinds or [])
+    return [kinds] if isinstance(kinds, str) else list(kinds or [])
+
+
+def _field_type(schema):
+    kinds = _kinds(schema)
     types = [_PYTHON_TYPES[k] for k in kinds if k in _PYTHON_TYPES]
     if schema.get("properties"):
         return Any
@@ -79,8 +84,9 @@ class _Types:
 
     def __init__(self, schema, module):
         self.module = module
+        self.schema = schema
         self.classes = {}
-        self.root = self._make(schema, ("scene",))
+        self._make(schema, ("scene",))
 
     def _make(self, schema, path):
         properties = schema.get("properties", {})
@@ -125,9 +131,7 @@ class _Types:
         if isinstance(value, list):
             item = schema.get("items", {})
             return tuple(self.value(item, v, path + ("item",)) for v in value)
-        kinds = schema.get("type")
-        kinds = [kinds] if isinstance(kinds, str) else list(kinds or [])
-        if value is not None and "number" in kinds and not isinstance(value, bool):
+        if value is not None and "number" in _kinds(schema) and not isinstance(value, bool):
             return float(value)
         return value
 
@@ -147,7 +151,7 @@ def _types():
 def resolve(scene):
     """The typed, immutable configuration of a resolved scene (:func:`solver.scene.load_scene`)."""
     types = _types()
-    return types.value(types.classes[("scene",)][1], scene, ("scene",))
+    return types.value(types.schema, scene, ("scene",))
 
 
 def __getattr__(name):
