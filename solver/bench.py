@@ -110,7 +110,8 @@ def measure(l0, method="original", steps=STEPS, repeats=3, solver=None, scene_na
         "pressure_solver": scene["pressure_solver"]["method"],
         "l0": l0,
         "particles": particles,
-        "threads": numba.get_num_threads(),
+        "threads": attrs["numba_threads"],  # the run's: fewer than asked on a small scene
+        "threads_requested": numba.get_num_threads(),
         "steps": attrs["steps"],
         "repeats": repeats,
         "wall_time_s": median,
@@ -314,8 +315,14 @@ def _same_state_changes(spec, tolerances):
     return out
 
 
-def _tolerance_scene(spec, tolerance):
-    """The study's scene with both solves (eq. 6 and, for ``subflow``, eq. 10) at ``tolerance``."""
+#: the start displacement (in l0) and seed of the tolerance study's round-off floor run: an
+#: ensemble member's (issue 17), since a small run uses one thread whatever it is given
+FLOOR_PERTURBATION = (1e-6, 1)
+
+
+def _tolerance_scene(spec, tolerance, perturbed=False):
+    """The study's scene with both solves (eq. 6 and, for ``subflow``, eq. 10) at ``tolerance``;
+    ``perturbed``: started from the lattice displaced by :data:`FLOOR_PERTURBATION`."""
     from solver.scene import load_scene
 
     overrides = [
@@ -328,6 +335,9 @@ def _tolerance_scene(spec, tolerance):
     ]
     if spec["method"] == "subflow":
         overrides.append(f"subflow.tolerance={tolerance:g}")
+    if perturbed:
+        amount, seed = FLOOR_PERTURBATION
+        overrides += [f"fluid.perturbation={amount:g}", f"fluid.seed={seed}"]
     return load_scene(spec["scene"], overrides)
 
 
@@ -340,42 +350,36 @@ def tolerance_effect(spec=None):
     is the tolerance's own effect, the one the criterion (below 0.5 % of the peak) applies to.
     ``history_max`` / ``history_rms``: the change of the whole probe history of a separate run at
     that tolerance, relative to the peak of the reference history.  The record ``"floor"`` is
-    the reference tolerance again on another thread count (a different summation order): its
-    history change is round-off amplified by the particle motion, so a history change at or
-    below it says nothing about the tolerance.
+    the reference tolerance again from a start displaced by 1e-6 l0 (:data:`FLOOR_PERTURBATION`):
+    its history change is a round-off-sized difference amplified by the particle motion, so a
+    history change at or below it says nothing about the tolerance.
     """
-    import numba
 
     import solver
 
     spec = {**TOLERANCES, **(spec or {})}
 
-    def history(tolerance):
-        ds = solver.run(_tolerance_scene(spec, tolerance))
+    def history(tolerance, perturbed=False):
+        ds = solver.run(_tolerance_scene(spec, tolerance, perturbed))
         p = ds.pressure.sel(probe=spec["probe"]).values
         iterations = float(ds.pressure_iterations[1:].mean())
         if "subflow_iterations" in ds:  # both solves of a step
             iterations += float(ds.subflow_iterations[1:].mean())
-        return p, iterations, float(ds.attrs["wall_time_s"])
+        return p, iterations, float(ds.attrs["wall_time_s"]), int(ds.attrs["numba_threads"])
 
-    threads = numba.get_num_threads()
-    reference, ref_iterations, ref_wall = history(spec["reference"])
-    peak = float(np.max(np.abs(reference)))
+    reference = history(spec["reference"])
+    peak = float(np.max(np.abs(reference[0])))
     if not peak > 0.0:
         raise ValueError(f"probe {spec['probe']} stays at zero pressure up to t = {spec['end']} s")
     same = _same_state_changes(spec, spec["tolerances"])
-    runs = [(f"{tol:g}", tol, threads) for tol in spec["tolerances"]]
-    if numba.config.NUMBA_NUM_THREADS >= 2:
-        runs.append(("floor", spec["reference"], 2 if threads == 1 else 1))
+    runs = [(f"{tol:g}", tol) for tol in spec["tolerances"]] + [("floor", spec["reference"])]
     records = []
-    for label, tol, n in [("reference", spec["reference"], threads), *runs]:
+    for label, tol in [("reference", spec["reference"]), *runs]:
         if label == "reference":
-            p, iterations, wall = reference, ref_iterations, ref_wall
+            p, iterations, wall, n = reference
         else:
-            numba.set_num_threads(n)
-            p, iterations, wall = history(tol)
-            numba.set_num_threads(threads)
-        change = p - reference
+            p, iterations, wall, n = history(tol, perturbed=label == "floor")
+        change = p - reference[0]
         same_max, same_rms = (0.0, 0.0) if label == "reference" else (np.nan, np.nan)
         if label not in ("reference", "floor"):
             same_max, same_rms = same[tol][0] / same["peak"], same[tol][1] / same["peak"]

@@ -9,6 +9,7 @@ knows the method only through its interface (:class:`solver.methods.base.Method`
   ``0.2 l0^2 / nu`` and the cap ``dt_max``, floored at ``dt_min`` (faster particles are slowed to
   ``cfl * l0 / dt_min``, see :func:`solver.guards.limit_speed`);
 - samples probes, gauges and diagnostics at every ``time.output_interval`` (see :meth:`run`);
+- runs on at most one numba thread per ``PARTICLES_PER_THREAD`` particles (:func:`threads_for`);
 - stops when the state is no longer finite, a particle leaves the tank, a speed exceeds the bound
   or the pressure solve fails, and returns what it computed up to then with ``status`` saying why.
 """
@@ -17,6 +18,7 @@ import time as wallclock
 import warnings
 from types import SimpleNamespace
 
+import numba
 import numpy as np
 
 from solver import guards, output, probes
@@ -32,6 +34,19 @@ from solver.scene import load_scene
 
 #: a pressure solve is accepted if it ends within this factor of the requested tolerance
 SOLVE_ACCEPT_FACTOR = 100.0
+
+#: fewest particles (dummies included) per numba thread.  Every parallel loop wakes the other
+#: threads, which wait passively (OMP_WAIT_POLICY, solver.operators); below this a thread's
+#: share of the work costs less than waking it.  Measured on the 2-core host from rest in the
+#: T = 1.3 s tank, ms per step on 1 / 2 threads: 4,114 particles 6.6-8.7 / 11.2-11.9, 6,464
+#: 12.8-17.6 / 13.5-14.1, 8,704 (bench) 2 threads 1.1-1.2 times faster (docs/performance.md)
+PARTICLES_PER_THREAD = 3000
+
+
+def threads_for(particles, requested):
+    """Numba threads a run of ``particles`` uses when the caller allows ``requested``: at
+    most one per :data:`PARTICLES_PER_THREAD`, at least one."""
+    return max(1, min(requested, particles // PARTICLES_PER_THREAD))
 
 
 class Simulation:
@@ -283,7 +298,20 @@ class Simulation:
         state, recorder) is picklable; unpickling it and calling :meth:`run` again continues the
         run exactly where it stopped (bit for bit with the same thread count; the solver itself
         writes no file).  A run that already finished returns its recorder unchanged.
+
+        The run uses at most the caller's numba thread count (``numba.get_num_threads()``),
+        and fewer on a small scene (:func:`threads_for`); the count it used is the output's
+        ``numba_threads`` attribute, and the caller's count is set back afterwards.
         """
+        requested = numba.get_num_threads()
+        numba.set_num_threads(threads_for(self.position.shape[0], requested))
+        try:
+            return self._run(progress, checkpoint, checkpoint_interval)
+        finally:
+            numba.set_num_threads(requested)
+
+    def _run(self, progress, checkpoint, checkpoint_interval):
+        """:meth:`run` on the thread count it chose."""
         if getattr(self, "loop", None) is None:
             self._start()
         loop = self.loop

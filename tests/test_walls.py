@@ -16,7 +16,7 @@ import pytest
 import solver
 from solver.kinds import FLUID, OUT
 from solver.scene import load_scene
-from solver.simulation import Simulation
+from solver.simulation import Simulation, threads_for
 from solver.walls import wall_surface
 
 LENGTH = 0.1
@@ -137,7 +137,7 @@ def test_left_tank_stop_ends_the_run_and_keeps_what_it_computed():
     assert ds.attrs["left_tank"] == "stop"
     assert ds.time.size >= 1
     # a run says how many threads it ran on (members on 1 and 2 threads are told apart)
-    assert ds.attrs["numba_threads"] == numba.get_num_threads()
+    assert ds.attrs["numba_threads"] == threads_for(len(sim.kind), numba.get_num_threads())
 
 
 def test_left_tank_remove_counts_the_particle_and_goes_on():

@@ -262,8 +262,9 @@ def _bench_tables(perf: Section, bench: dict[str, pd.DataFrame] | None) -> None:
             "peak there. This is the tolerance's own effect; the criterion is a change below "
             "0.5 % of the peak. history_max / history_rms: whole runs at each tolerance against "
             f"the 1e-10 run (peak {first['peak_pa']:.0f} Pa); the run 'floor' repeats the "
-            "1e-10 run on another thread count, so its change is round-off amplified by the "
-            "particle motion: history changes at that level cannot tell tolerances apart. "
+            "1e-10 run from a start displaced by 1e-6 l0, so its change is a round-off-sized "
+            "difference amplified by the particle motion: history changes at that level cannot "
+            "tell tolerances apart. "
             "For the subflow method the system solved again is the sub-flow's, eq. (10), and "
             "the probe reads P_ALE."
         )
