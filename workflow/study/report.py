@@ -212,6 +212,8 @@ def _bench_tables(perf: Section, bench: dict[str, pd.DataFrame] | None) -> None:
         t["target"] = t["target"].where(at_paper)
         t["meets_target"] = (t["particle_steps_per_s"] >= t["target"]).where(at_paper)
         columns = ["method", "pressure_solver", "l0_mm", "particles", "threads"]
+        if "threads_requested" in t:  # a small scene runs on fewer threads than asked
+            columns.append("threads_requested")
         columns += ["particle_steps_per_s", "target", "meets_target"]
         columns += ["pressure_iterations_per_step", "kB_per_particle"]
         if "subflow_iterations_per_step" in t:
@@ -220,7 +222,8 @@ def _bench_tables(perf: Section, bench: dict[str, pd.DataFrame] | None) -> None:
             "Benchmark (python -m solver bench --quick, run by the workflow on 2 cores while no "
             "other job runs): particle-steps per second of the T = 1.3 s sloshing tank from rest "
             "(the calm phase), median of the repeats; targets at l0 = 2.5 mm: 1e6 for original, "
-            "6e5 for subflow."
+            "6e5 for subflow. threads is what the run used: at most one per 3,000 particles "
+            "(docs/performance.md, Threads)."
         )
         perf.tables.append(("Benchmark", t[columns]))
     solvers = bench["solver"]
