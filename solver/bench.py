@@ -2,8 +2,9 @@
 
 ``python -m solver bench`` runs the T = 1.3 s sloshing tank (``sloshing_T1.3``) for a fixed
 number of steps from rest at l0 = 5, 2.5, 1.25 and 0.625 mm (``--quick``: 5 and 2.5 mm), for the
-``original`` and ``subflow`` methods, with 1 and 2 numba threads (``--threads N``: only N), and
-prints per case:
+``original`` and ``subflow`` methods, with 1 and 2 numba threads (``--threads N``: only N; a
+run uses fewer on a small scene, :func:`solver.simulation.threads_for`, and the record's
+``threads`` is the count it used, ``threads_requested`` the one asked for), and prints per case:
 
 - particle-steps per second: particles in the pressure equation (fluid and wall) times steps,
   over the wall time of the run loop; the median of ``--repeats`` runs (default 3) after a

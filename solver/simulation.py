@@ -36,10 +36,8 @@ from solver.scene import load_scene
 SOLVE_ACCEPT_FACTOR = 100.0
 
 #: fewest particles (dummies included) per numba thread.  Every parallel loop wakes the other
-#: threads, which wait passively (OMP_WAIT_POLICY, solver.operators); below this a thread's
-#: share of the work costs less than waking it.  Measured on the 2-core host from rest in the
-#: T = 1.3 s tank, ms per step on 1 / 2 threads: 4,114 particles 6.6-8.7 / 11.2-11.9, 6,464
-#: 12.8-17.6 / 13.5-14.1, 8,704 (bench) 2 threads 1.1-1.2 times faster (docs/performance.md)
+#: threads, which wait passively (OMP_WAIT_POLICY, solver.operators); with fewer particles a
+#: thread's share of a loop is worth less than waking it (measured: docs/performance.md, Threads)
 PARTICLES_PER_THREAD = 3000
 
 
