@@ -145,11 +145,14 @@ def _scene_of(wildcards):
 
 def runtime_minutes(wildcards, threads):
     """Generous runtime (min): the solver's estimated work (solver.cost.estimated_work, in
-    original-method particle-steps) at 2e5 particle-steps/s per thread, x3 for safety."""
-    from solver.cost import estimated_work
+    original-method particle-steps) at 2e5 particle-steps/s per thread the run will use
+    (solver.simulation.threads_for: fewer than the job's on a small scene), x3 for safety."""
+    from solver.cost import estimated_work, particle_count
+    from solver.simulation import threads_for
 
-    rate = 2.0e5 * threads
-    return max(5, int(math.ceil(3 * estimated_work(_scene_of(wildcards)) / rate / 60)))
+    scene = _scene_of(wildcards)
+    rate = 2.0e5 * threads_for(particle_count(scene)[0], threads)
+    return max(5, int(math.ceil(3 * estimated_work(scene) / rate / 60)))
 
 
 def cost_priority(wildcards):
