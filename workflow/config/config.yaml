@@ -22,7 +22,7 @@ variants:
     cases:
       dambreak:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [14, 12, 10], end: 0.45,
-         output_interval: 0.002, realizations: 4, member_spacings_mm: [10]}
+         output_interval: 0.002, realizations: 2, member_spacings_mm: [10]}
       dambreak_lobovsky:
         {scene: dambreak_lobovsky, kind: lobovsky, probe: sensor1, spacings_mm: [30], end: 0.8,
          output_interval: 0.004}
