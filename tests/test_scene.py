@@ -118,7 +118,7 @@ def test_defaults_filled():
     assert scene["collision"] == {"enabled": True, "distance": 0.5, "restitution": 0.2}
     assert scene["pressure_solver"] == {
         "method": "deflated_cg",
-        "tolerance": 1.0e-4,
+        "tolerance": 1.0e-8,
         "max_iterations": 5000,
     }
     assert scene["diagnostics"] == {"probe_radius": 2.1, "gauge_halfwidth": 1.0, "gap": 2.0}

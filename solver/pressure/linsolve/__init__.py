@@ -78,11 +78,11 @@ SOLVER_SCHEMA = {
         "type": "number",
         "description": (
             "Relative residual tolerance; its effect on P1 measured with python -m solver "
-            "bench --solvers and from the same state (docs/performance.md)."
+            "bench --solvers (docs/performance.md)."
         ),
         "exclusiveMinimum": 0,
         "exclusiveMaximum": 1,
-        "default": 1.0e-4,
+        "default": 1.0e-8,
     },
     "max_iterations": {
         "type": "integer",
