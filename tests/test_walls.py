@@ -136,7 +136,7 @@ def test_left_tank_stop_ends_the_run_and_keeps_what_it_computed():
     assert ds.attrs["status"].startswith("unstable: a particle left the tank at t=")
     assert ds.attrs["left_tank"] == "stop"
     assert ds.time.size >= 1
-    # a run says how many threads it ran on (members on 1 and 2 threads are told apart)
+    # a run says how many threads it ran on: the caller's, fewer on a small scene
     assert ds.attrs["numba_threads"] == threads_for(len(sim.kind), numba.get_num_threads())
 
 

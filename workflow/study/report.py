@@ -26,6 +26,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
 
+from solver.simulation import PARTICLES_PER_THREAD  # noqa: E402
+
 PACKAGES = [
     "numpy",
     "numba",
@@ -222,8 +224,8 @@ def _bench_tables(perf: Section, bench: dict[str, pd.DataFrame] | None) -> None:
             "Benchmark (python -m solver bench --quick, run by the workflow on 2 cores while no "
             "other job runs): particle-steps per second of the T = 1.3 s sloshing tank from rest "
             "(the calm phase), median of the repeats; targets at l0 = 2.5 mm: 1e6 for original, "
-            "6e5 for subflow. threads is what the run used: at most one per 3,000 particles "
-            "(docs/performance.md, Threads)."
+            f"6e5 for subflow. threads is what the run used: at most one per "
+            f"{PARTICLES_PER_THREAD:,} particles (docs/performance.md, Threads)."
         )
         perf.tables.append(("Benchmark", t[columns]))
     solvers = bench["solver"]
