@@ -26,6 +26,7 @@ from solver.operators import (
     SUM_FASTMATH,
     gradient_at,
     laplacian_sum_vector_at,
+    symmetric_gradient_at,
 )
 
 
@@ -149,6 +150,7 @@ def correct(
     density,
     dt,
     scratch,
+    symmetric=False,
 ):
     """Eq. (7) with the gradient model eq. (1) and the neighbourhood minimum pressure.
 
@@ -156,7 +158,9 @@ def correct(
     ``re_gradient``; ``grad P_i = (d / N_i) sum_j w (P_j - P_min) r_ij / |r_ij|^2`` with
     ``N_i = n0``
     (Koshizuka & Oka) or the local weight sum (``local``, eq. 1 as printed); without
-    ``use_minimum`` the reference is ``P_i`` as printed in eq. (1).  Then
+    ``use_minimum`` the reference is ``P_i`` as printed in eq. (1).  With ``symmetric`` the
+    gradient is the pairwise-antisymmetric form of the stabilised method instead
+    (:func:`solver.operators.symmetric_gradient_at`, always normalised by ``n0``).  Then
     ``u^{n+1} = u* - dt/rho grad P`` and ``r^{n+1} = r* + dt (u^{n+1} - u*)``.
     The velocity changes go to the (N, 2) ``scratch`` first: positions must not move while other
     particles still read them.  Returns the largest fluid speed after the correction (m/s).
@@ -166,20 +170,25 @@ def correct(
     for i in prange(n):
         if kind[i] != FLUID:
             continue
-        gx, gy = gradient_at(
-            i,
-            position,
-            pressure,
-            kind,
-            NON_DUMMY,
-            start,
-            index,
-            re_gradient,
-            re2,
-            n0,
-            local,
-            use_minimum,
-        )
+        if symmetric:
+            gx, gy = symmetric_gradient_at(
+                i, position, pressure, kind, NON_DUMMY, start, index, re_gradient, re2, n0
+            )
+        else:
+            gx, gy = gradient_at(
+                i,
+                position,
+                pressure,
+                kind,
+                NON_DUMMY,
+                start,
+                index,
+                re_gradient,
+                re2,
+                n0,
+                local,
+                use_minimum,
+            )
         scratch[i, 0] = -dt / density * gx
         scratch[i, 1] = -dt / density * gy
     vmax2 = 0.0

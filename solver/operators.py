@@ -189,6 +189,38 @@ def gradient_at(i, position, value, kind, selection, start, index, re, re2, n0, 
 
 
 @numba.njit(inline="always")
+def symmetric_gradient_at(i, position, value, kind, selection, start, index, re, re2, n0):
+    """Pairwise-antisymmetric gradient: ``(d / n0) sum_j w (phi_i + phi_j) r_ij / |r_ij|^2``.
+
+    The sum of eq. (1) with ``phi_j - phi_i`` replaced by ``phi_i + phi_j``, the form of SPH's
+    momentum-conserving pressure force (Monaghan 1992, Annu. Rev. Astron. Astrophys. 30, eq.
+    3.3) written with the MPS kernel (eq. 2): the pair term is antisymmetric in ``i, j``, so the
+    pressure forces of a pair are equal and opposite and the fluid's momentum changes only
+    through the walls.  Both forms agree where ``sum_j w r_ij / |r_ij|^2 = 0`` (the interior of
+    a regular lattice), so it is exact there for a linear field; elsewhere the extra term
+    ``2 phi_i sum_j w r_ij / r^2`` pushes particles from crowded to sparse regions when
+    ``phi >= 0``.  Its adjoint is minus the divergence of eq. (9) with the same ``n0``
+    normalisation.  Returns ``(gx, gy)``.
+    """
+    xi = position[i, 0]
+    yi = position[i, 1]
+    phi = value[i]
+    gx = 0.0
+    gy = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r2 = dx * dx + dy * dy
+        if r2 >= re2 or r2 <= 0.0 or not takes_part(kind, j, selection):
+            continue
+        f = weight_within(np.sqrt(r2), re) / r2 * (phi + value[j])
+        gx += f * dx
+        gy += f * dy
+    return DIM * gx / n0, DIM * gy / n0
+
+
+@numba.njit(inline="always")
 def corrected_gradient_at(
     i, position, value, kind, selection, start, index, re, re2, n0, local, use_minimum, corrected
 ):
@@ -482,3 +514,22 @@ def divergence(position, velocity, participates, rows, start, index, re, out):
         out[i] = divergence_at(
             i, position, velocity, kind, NON_DUMMY, start, index, re, re2, 0.0, True, False
         )
+
+
+@numba.njit(parallel=True, cache=True)
+def symmetric_gradient(position, value, participates, rows, start, index, re, n0, out):
+    """The pairwise-antisymmetric gradient of :func:`symmetric_gradient_at` at the ``rows``,
+    over the ``participates`` neighbours (as in the pressure gradient of the stabilised method,
+    :func:`solver.mps.correct` with ``symmetric``)."""
+    kind = _kinds_taking_part(participates)
+    re2 = re * re
+    for i in prange(position.shape[0]):
+        if not rows[i]:
+            out[i, 0] = 0.0
+            out[i, 1] = 0.0
+            continue
+        gx, gy = symmetric_gradient_at(
+            i, position, value, kind, NON_DUMMY, start, index, re, re2, n0
+        )
+        out[i, 0] = gx
+        out[i, 1] = gy

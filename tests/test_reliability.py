@@ -49,7 +49,7 @@ def _identical(a, b):
         np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
 
 
-@pytest.mark.parametrize("method", ["original", "subflow"])
+@pytest.mark.parametrize("method", ["original", "subflow", "stabilised"])
 def test_resumed_run_is_bit_identical(one_thread, method):
     straight = Simulation(_tiny(method)).run().to_dataset()
     saved = {}
@@ -121,7 +121,7 @@ def test_memory_estimate_bounds_the_particle_count():
     assert fluid >= int((built == 0).sum())
 
 
-@pytest.mark.parametrize("method", ["original", "subflow"])
+@pytest.mark.parametrize("method", ["original", "subflow", "stabilised"])
 def test_memory_estimate_covers_the_measured_peak(method):
     # what numpy allocates during a short run (tracemalloc sees numpy arrays, not numba's
     # internal temporaries) stays below the estimate without its fixed interpreter share

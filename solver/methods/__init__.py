@@ -2,20 +2,24 @@
 
 - ``original``: the original MPS method (eqs. 1-7), :mod:`solver.methods.original`;
 - ``subflow``: the paper's present method, the MPS step plus the sub-flow pressure of eqs. 8-11,
-  :mod:`solver.methods.subflow`.
+  :mod:`solver.methods.subflow`;
+- ``stabilised``: beyond the paper, the MPS step with a momentum-conserving (pairwise-
+  antisymmetric) pressure gradient, :mod:`solver.methods.stabilised`.
 
-A third method is one module with a :class:`~solver.methods.base.Method` subclass and one entry
+A further method is one module with a :class:`~solver.methods.base.Method` subclass and one entry
 here; the scene schema, the memory guard, the output recorder and the study read this registry.
 """
 
 from solver.methods.base import Method, PressureField, SolveReport
 from solver.methods.original import OriginalMethod
+from solver.methods.stabilised import StabilisedMethod
 from solver.methods.subflow import SubflowMethod
 
 #: scene ``method`` -> implementation
 METHODS: dict[str, type[Method]] = {
     OriginalMethod.name: OriginalMethod,
     SubflowMethod.name: SubflowMethod,
+    StabilisedMethod.name: StabilisedMethod,
 }
 
 

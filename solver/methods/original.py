@@ -277,6 +277,7 @@ class OriginalMethod(Method):
             sim.density,
             dt,
             self.scratch,
+            self.symmetric_gradient(),
         )
         tank = sim.config.tank
         beyond, depth = walls.wall_surface(
@@ -295,6 +296,11 @@ class OriginalMethod(Method):
         timers["explicit"] += (t1 - t0) + (t4 - t3)
         timers["neighbours"] += t2 - t1
         return vmax
+
+    def symmetric_gradient(self):
+        """Whether eq. (7) takes the pairwise-antisymmetric gradient (the stabilised method) instead
+        of eq. (1) (:func:`solver.mps.correct`)."""
+        return False
 
     def step(self, t, dt, timers):
         vmax = self.particle_step(t, dt, timers)
