@@ -1,10 +1,11 @@
 """Benchmark: particle-steps per second, the time breakdown of a step, iterations and memory.
 
 ``python -m solver bench`` runs the T = 1.3 s sloshing tank (``sloshing_T1.3``) for a fixed
-number of steps from rest at l0 = 5, 2.5, 1.25 and 0.625 mm (``--quick``: 5 and 2.5 mm), for the
-``original`` and ``subflow`` methods, with 1 and 2 numba threads (``--threads N``: only N; a
-run uses fewer on a small scene, :func:`solver.simulation.threads_for`, and the record's
-``threads`` is the count it used, ``threads_requested`` the one asked for), and prints per case:
+number of steps from rest at l0 = 5, 2.5, 1.25 and 0.625 mm (``--quick``: 5 and 2.5 mm), for
+every registered method (:data:`solver.methods.METHODS`), with 1 and 2 numba threads
+(``--threads N``: only N; a run uses fewer on a small scene,
+:func:`solver.simulation.threads_for`, and the record's ``threads`` is the count it used,
+``threads_requested`` the one asked for), and prints per case:
 
 - particle-steps per second: particles in the pressure equation (fluid and wall) times steps,
   over the wall time of the run loop; the median of ``--repeats`` runs (default 3) after a
@@ -12,6 +13,9 @@ run uses fewer on a small scene, :func:`solver.simulation.threads_for`, and the 
 - the share of the time in neighbour search, explicit step, pressure assembly, pressure solve,
   sub-flow, output and the rest (of the median run);
 - pressure-solver iterations per step (MPS and, for ``subflow``, sub-flow);
+- with ``--interleave``, the runs of the methods of one spacing and thread count are taken in
+  turn (original, subflow, stabilised, original, ...), so that the methods' costs compare on
+  the same machine state (the host's speed drifts by tens of per cent within minutes);
 - memory: the bytes of all arrays the run holds (particles, neighbour lists, matrices, solver
   work space, recorder) per particle, counted from the objects after the run.
 
@@ -46,9 +50,12 @@ import time
 
 import numpy as np
 
+from solver.methods import METHODS as REGISTERED_METHODS
+
 SCENE = "sloshing_T1.3"
 SPACINGS = {"full": [0.005, 0.0025, 0.00125, 0.000625], "quick": [0.005, 0.0025]}
-METHODS = ["original", "subflow"]
+#: every registered method, in the registry's order
+METHODS = list(REGISTERED_METHODS)
 #: steps per measured run: the flow starts from rest under the ramped sway, so every step is a
 #: full step (dt = dt_max) and the cost per step is that of the calm phase
 STEPS = 120
@@ -80,10 +87,8 @@ def _run_once(scene):
     return sim, recorder, time.perf_counter() - started
 
 
-def measure(l0, method="original", steps=STEPS, repeats=3, solver=None, scene_name=SCENE):
-    """Benchmark one case; returns a record (dict).  Call once with a tiny case to compile."""
-    import numba
-
+def bench_scene(l0, method="original", steps=STEPS, solver=None, scene_name=SCENE):
+    """The scene of one benchmark case: ``steps`` steps of ``dt_max`` from rest."""
     from solver.cost import time_step_limits
     from solver.scene import load_scene
 
@@ -92,10 +97,37 @@ def measure(l0, method="original", steps=STEPS, repeats=3, solver=None, scene_na
         base.append(f"pressure_solver.method={solver}")
     dt_max = time_step_limits(load_scene(scene_name, base))[0]
     end = steps * dt_max
-    scene = load_scene(
+    return load_scene(
         scene_name, [*base, f"time.end={end:.9g}", f"time.output_interval={end / 4:.9g}"]
     )
-    runs = [_run_once(scene) for _ in range(repeats)]
+
+
+def measure(l0, method="original", steps=STEPS, repeats=3, solver=None, scene_name=SCENE):
+    """Benchmark one case; returns a record (dict).  Call once with a tiny case to compile."""
+    scene = bench_scene(l0, method, steps, solver, scene_name)
+    return bench_record(scene, [_run_once(scene) for _ in range(repeats)])
+
+
+def measure_interleaved(l0, methods, steps=STEPS, repeats=3, solver=None, scene_name=SCENE):
+    """:func:`measure` of every method of ``methods`` with the runs taken in turn (one run of
+    each method per round), so that a drift of the machine's speed falls on all of them
+    alike.  Returns one record per method, in order; each has ``interleaved: true``."""
+    scenes = [bench_scene(l0, method, steps, solver, scene_name) for method in methods]
+    runs = [[] for _ in methods]
+    for _ in range(repeats):
+        for scene, taken in zip(scenes, runs, strict=True):
+            taken.append(_run_once(scene))
+    return [
+        {**bench_record(scene, taken), "interleaved": True}
+        for scene, taken in zip(scenes, runs, strict=True)
+    ]
+
+
+def bench_record(scene, runs):
+    """The record of the runs ``(sim, recorder, wall)`` of one benchmark scene (the median)."""
+    import numba
+
+    method = scene["method"]
     walls = [wall for _, _, wall in runs]
     median = statistics.median(walls)
     sim, recorder, wall = min(runs, key=lambda run: abs(run[2] - median))
@@ -106,15 +138,15 @@ def measure(l0, method="original", steps=STEPS, repeats=3, solver=None, scene_na
     samples = slice(1, recorder.samples)
     iterations = recorder.diagnostics["pressure_iterations"][samples]
     record = {
-        "scene": scene_name,
+        "scene": scene["name"],
         "method": method,
         "pressure_solver": scene["pressure_solver"]["method"],
-        "l0": l0,
+        "l0": scene["resolution"]["l0"],
         "particles": particles,
         "threads": attrs["numba_threads"],  # the run's: fewer than asked on a small scene
         "threads_requested": numba.get_num_threads(),
         "steps": attrs["steps"],
-        "repeats": repeats,
+        "repeats": len(runs),
         "wall_time_s": median,
         "wall_times_s": walls,
         "particle_steps_per_s": particles * attrs["steps"] / median,
@@ -456,9 +488,15 @@ def main(args):
             print(json.dumps(record) if args.json else _solver_line(record), flush=True)
         return 0
     repeats = args.repeats if args.repeats else (2 if args.quick else 3)
-    for method in METHODS:  # warm-up: compile every kernel of both methods
+    for method in METHODS:  # warm-up: compile every kernel of every method
         measure(0.01, method, steps=5, repeats=1, solver=args.solver)
     for l0 in SPACINGS["quick" if args.quick else "full"]:
+        if args.interleave:
+            for n in threads:
+                numba.set_num_threads(n)
+                for record in measure_interleaved(l0, METHODS, repeats=repeats, solver=args.solver):
+                    print(json.dumps(record) if args.json else _line(record), flush=True)
+            continue
         for method in METHODS:
             for n in threads:
                 numba.set_num_threads(n)

@@ -171,6 +171,11 @@ def main(argv=None):
     bench.add_argument("--repeats", type=int, help="runs per case (default 3, --quick 2)")
     bench.add_argument("--solver", choices=sorted(SOLVERS), help="pressure_solver.method")
     bench.add_argument(
+        "--interleave",
+        action="store_true",
+        help="take the methods' runs in turn (compare their costs on one machine state)",
+    )
+    bench.add_argument(
         "--solvers",
         action="store_true",
         help="compare the pressure solvers and tolerances instead (dam break)",
