@@ -22,10 +22,10 @@ def test_measure_returns_the_documented_record():
 
 
 def test_interleaved_measure_takes_every_method_in_turn():
-    records = bench.measure_interleaved(0.01, ["original", "stabilised"], steps=3, repeats=2)
+    records = bench.measure_interleaved(0.01, ["original", "stabilised"], steps=4, repeats=2)
     assert [r["method"] for r in records] == ["original", "stabilised"]
     for record in records:
-        assert record["interleaved"] and record["repeats"] == 2 and record["steps"] == 3
+        assert record["interleaved"] and record["repeats"] == 2 and record["steps"] == 4
         assert len(record["wall_times_s"]) == 2 and record["particle_steps_per_s"] > 0
     assert "stabilised" in bench.METHODS
 
