@@ -69,9 +69,9 @@ def test_dag_has_every_case_spacing_method(variant):
     assert jobs and int(jobs.group(1)) == len(expected_runs(variant))
 
 
-def test_every_variant_runs_both_methods_and_the_stability_tests():
+def test_every_variant_runs_the_three_methods_and_the_stability_tests():
     for name, variant in CONFIG["variants"].items():
-        assert set(variant["methods"]) == {"original", "subflow"}, name
+        assert set(variant["methods"]) == {"original", "subflow", "stabilised"}, name
         assert {"courant", "long_rest", "double_amplitude", "resonance", "roof_slam"} <= set(
             variant["stability"]
         ), name

@@ -19,7 +19,7 @@ variants:
     description: >-
       CI smoke study (about 3 minutes): every rule and figure at coarse spacings and short
       times; the numbers are not converged.
-    methods: [original, subflow]
+    methods: [original, subflow, stabilised]
     threads: 1
     cases:
       dambreak:
@@ -77,7 +77,7 @@ variants:
       The laptop study (under 30 minutes on 2 cores): three spacings per case, sloshing for
       12 forcing periods (a 3-period ramp + 9 analysed) at 14, 12 and 10 mm with a second
       ensemble member at 14 mm (5, 2.5 and 1.25 mm are in `full`).
-    methods: [original, subflow]
+    methods: [original, subflow, stabilised]
     threads: 1
     cases:
       dambreak:
@@ -139,7 +139,7 @@ variants:
     description: >-
       The paper-scale study (many hours; for a cluster): the scenes' 18 forcing periods at 5,
       2.5 and 1.25 mm, the dam break down to 2 mm.
-    methods: [original, subflow]
+    methods: [original, subflow, stabilised]
     threads: 4
     benchmark: true
     cases:

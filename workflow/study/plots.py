@@ -323,6 +323,7 @@ _SCORED_CURVES = (
     ("original", "pressure", "original MPS", "-"),
     ("subflow", "pressure", "present: P_ALE", "-"),
     ("subflow", "pressure_mps", "present run: its MPS pressure", "--"),
+    ("stabilised", "pressure", "stabilised MPS", "-"),
 )
 
 

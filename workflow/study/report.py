@@ -58,8 +58,9 @@ def provenance(sha: str) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["item", "value"])
 
 
-#: particle-steps/s targets at l0 = 2.5 mm on the 2-core machine (performance issue, sec. 2)
-THROUGHPUT_TARGETS = {"original": 1.0e6, "subflow": 6.0e5}
+#: particle-steps/s targets at l0 = 2.5 mm on the 2-core machine (performance issue, sec. 2;
+#: the stabilised method's step may cost 1.3 original steps, issue 22, target 4)
+THROUGHPUT_TARGETS = {"original": 1.0e6, "subflow": 6.0e5, "stabilised": 1.0e6 / 1.3}
 
 
 def read_bench(paths) -> dict[str, pd.DataFrame]:
@@ -207,6 +208,7 @@ _SCORED_PRESSURE = {
     ("original", ""): "MPS (original run)",
     ("subflow", ""): "P_ALE (present)",
     ("subflow", "_mps"): "MPS pressure of the present run",
+    ("stabilised", ""): "stabilised MPS",
 }
 
 
@@ -412,6 +414,14 @@ def build_sections(
                 f"MISSING: {name} is not run at the paper's l0 = 2.5 mm in this variant "
                 f"(finest: {min(spec['spacings_mm']):g} mm)."
             )
+    if "stabilised" in variant["methods"]:
+        summary.paragraphs.append(
+            "MISSING: the stabilised method (beyond the paper: the original step with a "
+            "momentum-conserving pressure gradient) does not reach two of the targets it was "
+            "made for: still water keeps moving faster than 0.02 sqrt(g H) = 0.034 m/s after "
+            "1 s, and the noise of its dam-break pressure is more than 1/3 of the original "
+            "method's. Measurements and the candidates tried: docs/stabilised.md."
+        )
     bad = runs[~runs["stable"].astype(bool)]
     for method, group in bad.groupby("method"):
         lines = "; ".join(
