@@ -24,7 +24,7 @@ variants:
     cases:
       dambreak:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [14, 12, 10], end: 0.45,
-         output_interval: 0.002, realizations: 2, member_spacings_mm: [10]}
+         output_interval: 0.002, realizations: 4, member_spacings_mm: [10]}
       dambreak_lobovsky:
         {scene: dambreak_lobovsky, kind: lobovsky, probe: sensor1, spacings_mm: [30], end: 0.8,
          output_interval: 0.004}
@@ -103,7 +103,7 @@ variants:
         {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [6], periods: 18,
          output_interval: 0.001}
       # SPHERIC test 10, lateral impact (blind): the first four impacts at S1, to t = 8 s, at
-      # one spacing with a second member (the budget), both methods; 4, 3, 2 mm are in `full`
+      # one spacing with a second member (the budget), every method; 4, 3, 2 mm are in `full`
       spheric10:
         {scene: spheric10_lateral_water, kind: rolling, probe: S1, spacings_mm: [10], end: 8.0,
          output_interval: 5.0e-5, realizations: 2}
