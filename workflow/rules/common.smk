@@ -108,7 +108,7 @@ def finest(case):
 
 
 def case_runs(case, filename, spacing=None, members=False):
-    """Files of a case's runs (both methods; one spacing or all; with its members or not)."""
+    """Files of a case's runs (every method; one spacing or all; with its members or not)."""
     labels = [spacing] if spacing else [spacing_label(s) for s in CASES[case]["spacings_mm"]]
     names = [case] + ([m for m, s in MEMBERS.items() if s["ensemble"] == case] if members else [])
     out = []

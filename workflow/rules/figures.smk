@@ -33,7 +33,7 @@ rule fig3_dambreak_pressure:
         **figure_outputs("fig3_dambreak_pressure", "../report/fig3.rst", "Dam break"),
     params:
         probe=CASES["dambreak"]["probe"],
-        title="Dam break: P1 pressure, original vs present (Fig. 3 style)",
+        title="Dam break: P1 pressure, original, present and stabilised (Fig. 3 style)",
         window=None,
         measured_case=None,
     log:
@@ -62,7 +62,7 @@ rule fig6_sloshing_T13:
         **figure_outputs("fig6_sloshing_T1.3_pressure", "../report/fig6.rst", "Sloshing"),
     params:
         title=(
-            f"Sloshing T = 1.3 s: P1 against the measured trace, original vs present "
+            f"Sloshing T = 1.3 s: P1 against the measured trace, original, present and stabilised "
             f"(Fig. 6 style; case {MEASURED_CASE})"
         ),
         measured_case=CASES[MEASURED_CASE]["scene"],
@@ -79,7 +79,7 @@ rule fig7_sloshing_T17:
         **figure_outputs("fig7_sloshing_T1.7_pressure", "../report/fig7.rst", "Sloshing"),
     params:
         probe=CASES["sloshing_T1.7"]["probe"],
-        title="Sloshing T = 1.7 s: P1 pressure, original vs present (Fig. 7 style)",
+        title="Sloshing T = 1.7 s: P1 pressure, original, present and stabilised (Fig. 7 style)",
         window=None,
         measured_case="sloshing_T1.7",
     log:
@@ -96,7 +96,7 @@ rule spheric10_figure:
         **figure_outputs("spheric10_impacts", "../report/spheric10.rst", "Rolling tank"),
     params:
         probe=CASES["spheric10"]["probe"],
-        title="SPHERIC test 10, lateral impact (blind): S1, original vs present",
+        title="SPHERIC test 10, lateral impact (blind): S1, original, present and stabilised",
     log:
         "reports/logs/spheric10_figure.log",
     script:

@@ -1,4 +1,4 @@
-"""Fig. 6 style: P1 of both methods against the measured trace, scored over periods 13-18."""
+"""Fig. 6 style: P1 of every method against the measured trace, scored over periods 13-18."""
 
 from study import plots
 

@@ -1,4 +1,4 @@
-"""Probe pressure history, original vs present (Fig. 3, 6, 7 style) from the run files."""
+"""Probe pressure history of every method (Fig. 3, 6, 7 style) from the run files."""
 
 from study import plots
 

@@ -188,7 +188,7 @@ def impact_rule(ds) -> dict[str, float]:
     l0 = 10 mm the 20 ms default split the second impact's tail, 36 ms after it, into an
     impact of its own; its sensor is dry for about 1.2 s between impacts).
 
-    The threshold is the same for both methods and every spacing: ``rho g h``, the pressure
+    The threshold is the same for every method and spacing: ``rho g h``, the pressure
     of the fill depth h (910 Pa for SPHERIC 10).  A sensor at the still-water level that reads
     more is loaded by a wave thrown at the wall; the first gentle wettings of the start read
     less (0.36-0.42 kPa at 10-15 mm).  A threshold relative to the record's own largest value

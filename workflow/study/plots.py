@@ -533,7 +533,7 @@ CONVERGENCE_PANELS = {
 
 
 def convergence_figure(ensemble: pd.DataFrame, stem) -> None:
-    """Ensemble medians of the load statistics against spacing, both methods, with the
+    """Ensemble medians of the load statistics against spacing, every method, with the
     ensemble spread (robust standard deviation of the members) as error bars."""
     cases = list(dict.fromkeys(ensemble["case"]))
     panels = [

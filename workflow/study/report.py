@@ -727,7 +727,7 @@ def rolling_section(runs, impacts, figures, cases) -> Section | None:
         "Sensor S1 on the left wall at 93 mm, the still-water level: it is dry between "
         "impacts. Per run, the first four impacts at S1 (solver.analysis.impacts; "
         "study.metrics.impact_rule): an impact is a wet spell whose pressure exceeds rho g h "
-        "= 910 Pa (h the fill depth), the same threshold for both methods and every spacing; "
+        "= 910 Pa (h the fill depth), the same threshold for every method and spacing; "
         "its peak is that of the record as a 20 kHz sensor samples it (means over 50 us "
         "bins; no other smoothing: an impact peak lasts milliseconds, and the project's 5 ms "
         "smoothing of the sloshing peaks would cut it). The study writes S1 at 20 kHz, so "
@@ -750,7 +750,7 @@ def rolling_section(runs, impacts, figures, cases) -> Section | None:
         section.figures.append(
             (
                 figures["spheric10_impacts"],
-                "S1 as a 20 kHz sensor records it (member 0, finest spacing, both methods; "
+                "S1 as a 20 kHz sensor records it (member 0, finest spacing, every method; "
                 "triangles: the first four impacts) and the ensemble mean of each impact's "
                 "peak and impulse against the spacing (error bars: standard deviation).",
             )
