@@ -193,11 +193,12 @@ def symmetric_gradient_at(i, position, value, kind, selection, start, index, re,
     """Pairwise-antisymmetric gradient: ``(d / n0) sum_j w (phi_i + phi_j) r_ij / |r_ij|^2``.
 
     The sum of eq. (1) with ``phi_j - phi_i`` replaced by ``phi_i + phi_j``, the form of SPH's
-    momentum-conserving pressure force (Monaghan 1992, Annu. Rev. Astron. Astrophys. 30, eq.
-    3.3) written with the MPS kernel (eq. 2): the pair term is antisymmetric in ``i, j``, so the
-    pressure forces of a pair are equal and opposite and the fluid's momentum changes only
-    through the walls.  Both forms agree where ``sum_j w r_ij / |r_ij|^2 = 0`` (the interior of
-    a regular lattice), so it is exact there for a linear field; elsewhere the extra term
+    momentum-conserving pressure force at uniform density (Monaghan 1992, Annu. Rev. Astron.
+    Astrophys. 30, 543-574) written with the MPS kernel (eq. 2): the pair term is antisymmetric
+    in ``i, j``, so the pressure forces of a pair are equal and opposite and the fluid's
+    momentum changes only through the walls.  Both forms agree where
+    ``sum_j w r_ij / |r_ij|^2 = 0`` (the interior of a regular lattice), so it is exact there
+    for a linear field; elsewhere the extra term
     ``2 phi_i sum_j w r_ij / r^2`` pushes particles from crowded to sparse regions when
     ``phi >= 0``.  Its adjoint is minus the divergence of eq. (9) with the same ``n0``
     normalisation.  Returns ``(gx, gy)``.

@@ -13,8 +13,8 @@ original method's level unnoticed:
 Measured on this ensemble (1 thread; exact lattice, seeds 1, 2, 3): largest fluid speed after
 1 s 0.141, 0.163, 0.181, 0.144 m/s; rms speed over [1, 4] s 0.0134, 0.0133, 0.0126, 0.0128 m/s;
 probe slope error -1.8, -0.04, -3.2, +3.7 % (mean -0.3 %); fitted surface h 0.2998, 0.2970,
-0.3083, 0.2929 m (mean 0.2995 m).  The original method on the same ensemble: rms 0.135 m/s,
-largest speed 0.45-0.63 m/s (test_hydrostatic.py).
+0.3083, 0.2929 m (mean 0.2995 m).  The original method: rms 0.135 m/s on the same ensemble
+(test_hydrostatic.py), largest speed after 1 s 0.63 m/s in a run with seed 0.
 
 - STILL_SPEED_BOUND: the largest fluid speed after 1 s in every realization below 0.3 m/s,
   between the two methods' levels; the issue's 0.034 m/s is NOT met (issue 22 is blocked on it).
@@ -25,8 +25,11 @@ largest speed 0.45-0.63 m/s (test_hydrostatic.py).
   (as for the original method); the issue's 1 % on every probe of every realization is NOT met.
 - the dam break: the first-impact impulse within 10 % of the original's and the surge front
   within 0.05 RMS in Z of the original's (the issue's figures); the noise measure of the
-  sub-flow issue below NOISE_RATIO_BOUND of the original's (measured 0.63; the issue's 1/3 is
-  NOT met).
+  sub-flow issue below the original's (NOISE_RATIO_BOUND = 1).  Measured (1 thread): impulse
+  ratio 1.047, noise ratio 0.71, fronts 0.271 and 0.287 on the exact lattice; with the 1e-6 l0
+  perturbation, each against the original run of its seed, 1.052 / 0.62 / 0.270 and 0.275
+  (seed 1), 1.001 / 0.79 / 0.271 and 0.285 (seed 2).  The issue's 1/3 is NOT met; 0.79 in one
+  realization is why the bound is not set nearer the exact lattice's 0.71.
 """
 
 import numpy as np
@@ -43,7 +46,7 @@ STILL_SPEED_BOUND = 0.3  # m/s, largest fluid speed after 1 s (measured 0.141-0.
 STILL_RMS = 0.0131  # m/s, ensemble-mean rms speed over [1, 4] s (measured, see the docstring)
 STILL_FACTOR = 1.3
 SLOPE_BAND = 0.05  # ensemble-mean slope error of the probe pressures
-NOISE_RATIO_BOUND = 0.8  # noise measure against the original's (measured 0.63)
+NOISE_RATIO_BOUND = 1.0  # noise measure against the original's (measured 0.62-0.79)
 WINDOW = 0.005  # s, the moving average of the noise measure
 
 
