@@ -569,6 +569,11 @@ def convergence_figure(ensemble: pd.DataFrame, stem) -> None:
             )
         drawn.append(sub)
         ax.set_xscale("log")
+        # ticks at the spacings run: a log axis spanning less than a decade otherwise labels its
+        # minor ticks in scientific notation, in a large font, over each other
+        spacings = sorted(float(v) for v in sub["l0_mm"].unique())
+        ax.set_xticks(spacings, [f"{v:g}" for v in spacings])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_title(case, fontsize=8)
         ax.set_ylabel(CONVERGENCE_PANELS[statistic], fontsize=7)
         ax.set_xlabel("particle spacing l0 (mm)", fontsize=7)
