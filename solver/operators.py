@@ -459,12 +459,16 @@ def number_density(position, rows, start, index, re, out):
 
 
 @numba.njit(parallel=True, cache=True)
-def gradient(position, value, participates, rows, start, index, re, n0, local, out):
+def gradient(
+    position, value, participates, rows, start, index, re, n0, local, out, symmetric=False
+):
     """Gradient model, eq. (1), ``out[i] = (d / N_i) sum_j w (phi_j - phi_i) r_ij / |r_ij|^2``.
 
     ``N_i`` is ``n0`` (Koshizuka & Oka 1996) or, with ``local``, ``sum_j w(r_ij)`` as printed in
     Sueyoshi et al.'s eq. (1) (:func:`gradient_at`, as in the pressure gradient of
     :func:`solver.mps.correct`).  Exact for a linear field in the interior of a regular lattice.
+    With ``symmetric``, the pairwise-antisymmetric form of the stabilised method instead
+    (:func:`symmetric_gradient_at`, normalised by ``n0``; ``local`` is ignored).
     """
     kind = _kinds_taking_part(participates)
     re2 = re * re
@@ -473,9 +477,14 @@ def gradient(position, value, participates, rows, start, index, re, n0, local, o
             out[i, 0] = 0.0
             out[i, 1] = 0.0
             continue
-        gx, gy = gradient_at(
-            i, position, value, kind, NON_DUMMY, start, index, re, re2, n0, local, False
-        )
+        if symmetric:
+            gx, gy = symmetric_gradient_at(
+                i, position, value, kind, NON_DUMMY, start, index, re, re2, n0
+            )
+        else:
+            gx, gy = gradient_at(
+                i, position, value, kind, NON_DUMMY, start, index, re, re2, n0, local, False
+            )
         out[i, 0] = gx
         out[i, 1] = gy
 
@@ -515,22 +524,3 @@ def divergence(position, velocity, participates, rows, start, index, re, out):
         out[i] = divergence_at(
             i, position, velocity, kind, NON_DUMMY, start, index, re, re2, 0.0, True, False
         )
-
-
-@numba.njit(parallel=True, cache=True)
-def symmetric_gradient(position, value, participates, rows, start, index, re, n0, out):
-    """The pairwise-antisymmetric gradient of :func:`symmetric_gradient_at` at the ``rows``,
-    over the ``participates`` neighbours (as in the pressure gradient of the stabilised method,
-    :func:`solver.mps.correct` with ``symmetric``)."""
-    kind = _kinds_taking_part(participates)
-    re2 = re * re
-    for i in prange(position.shape[0]):
-        if not rows[i]:
-            out[i, 0] = 0.0
-            out[i, 1] = 0.0
-            continue
-        gx, gy = symmetric_gradient_at(
-            i, position, value, kind, NON_DUMMY, start, index, re, re2, n0
-        )
-        out[i, 0] = gx
-        out[i, 1] = gy

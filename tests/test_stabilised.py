@@ -35,7 +35,7 @@ def _cloud(seed=3, n=12, jitter=0.25):
 def _symmetric(position, value, start, index, n0, participates=None, rows=None):
     everyone = np.ones(len(position), bool)
     out = np.zeros((len(position), 2))
-    operators.symmetric_gradient(
+    operators.gradient(
         position,
         value,
         everyone if participates is None else participates,
@@ -44,7 +44,9 @@ def _symmetric(position, value, start, index, n0, participates=None, rows=None):
         index,
         RE_SMALL,
         n0,
+        False,
         out,
+        True,
     )
     return out
 
