@@ -3,9 +3,10 @@ data (built-in scenes, reference data, measured series, the study schema) is fou
 data, and an installed copy runs a scene from a folder outside the checkout.
 
 The install tests copy the package sources into a temporary folder (so no build output lands in
-the checkout), install them into a fresh ``venv --system-site-packages`` (the pinned
-requirements come from the system site) and run Python there with the checkout off the path.
-Both take about 15 s (the tiny run with the kernels in plain Python, numba's JIT off).
+the checkout), install them into a fresh venv that sees the packages of the environment running
+the tests (:func:`_see_the_running_environment`: the system site, or the virtual environment
+pytest runs in) and run Python there with the checkout off the path. Both take about 15 s (the
+tiny run with the kernels in plain Python, numba's JIT off).
 """
 
 from __future__ import annotations
@@ -104,6 +105,32 @@ def _can_build_without_isolation() -> bool:
     )
 
 
+def _see_the_running_environment(venv: Path) -> list[str]:
+    """Make a new venv see the pinned requirements of the interpreter running the tests.
+
+    ``venv --system-site-packages`` would see the *base* interpreter's site only: run from inside
+    a virtual environment (the way most users install), the new venv would not see that
+    environment's packages. So the running interpreter's site folders (the system's, or the
+    virtual environment's) go into a ``.pth`` file of the new venv. Its own site comes first
+    on the path, so the copy installed there shadows the running environment's (editable)
+    install of the project; a ``.pth`` line only adds its folder, it does not run the ``.pth``
+    files in it (the editable finder among them). Returns the folders added."""
+    import site
+
+    folders = [f for f in site.getsitepackages() if Path(f).is_dir()]
+    python = venv / "bin" / "python"
+    own = subprocess.run(
+        [str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    (Path(own) / "_running_environment.pth").write_text(
+        "".join(f"{folder}\n" for folder in folders), encoding="utf-8"
+    )
+    return folders
+
+
 def _install(tmp_path: Path, editable: bool) -> tuple[Path, Path, dict]:
     source = tmp_path / "src"
     for item in SOURCES:
@@ -116,10 +143,8 @@ def _install(tmp_path: Path, editable: bool) -> tuple[Path, Path, dict]:
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(ROOT / item, target)
     venv = tmp_path / "venv"
-    subprocess.run(
-        [sys.executable, "-m", "venv", "--system-site-packages", str(venv)],
-        check=True,
-    )
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    _see_the_running_environment(venv)
     python = venv / "bin" / "python"
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     command = [str(python), "-m", "pip", "install", "--no-deps", "--quiet"]
