@@ -102,6 +102,81 @@ def test_the_measured_trace_is_in_the_project():
     assert find_measured_series("sloshing_T1.7", "P1") is None
 
 
+def test_the_wet_phase_leaves_out_the_dry_offset():
+    """A measured curve with a known dry offset (100 Pa on the dry bins, an impact of 1500 Pa
+    peak on the wet ones) and a simulation equal to it on the wet bins and 0 on the dry bins:
+    the wet-phase errors are 0, the whole-period impulse error is minus the dry share."""
+    phase = (np.arange(200) + 0.5) / 200
+    measured = impact(phase, peak=1500.0, base=0.0)
+    wet = measured >= scoring.WET_THRESHOLD_PA
+    measured = np.where(wet, measured, 100.0)
+    simulated = np.where(wet, measured, 0.0)
+    score = scoring.score_curves(phase, simulated, measured)
+    assert score.shift_bins == 0
+    assert score.wet_impulse_error == pytest.approx(0.0, abs=1e-12)
+    assert score.wet_rms_pa == pytest.approx(0.0, abs=1e-9)
+    dry = scoring.dry_phase_offset(measured)
+    share = 100.0 * np.sum(~wet) / np.sum(measured)
+    assert dry["share"] == pytest.approx(share, rel=1e-12)
+    assert 0.1 < share < 0.9  # a real offset
+    assert score.impulse_error == pytest.approx(-dry["share"], rel=1e-12)
+    # whole period: the dry bins enter the RMS, the wet phase leaves them out
+    assert score.rms_pa == pytest.approx(100.0 * np.sqrt(np.mean(~wet)), rel=1e-12)
+    # the wet phase is scored on the alignment of the whole period: a shifted simulation is
+    # aligned back first
+    shifted = scoring.score_curves(phase, np.roll(simulated, 23), measured)
+    assert shifted.shift_bins == 23
+    assert shifted.wet_impulse_error == pytest.approx(0.0, abs=1e-12)
+    # 80 % of the measured curve everywhere: -20 % on the wet phase as on the whole period
+    scaled = scoring.score_curves(phase, 0.8 * measured, measured)
+    assert scaled.wet_impulse_error == pytest.approx(-0.2, abs=1e-12)
+    rms = 0.2 * np.sqrt(np.mean(measured[wet] ** 2))
+    assert scaled.wet_rms_pa == pytest.approx(rms, rel=1e-12)
+
+
+def test_dry_phase_offset_of_a_known_trace():
+    # 6 dry bins at 50, 100, 50, 149.9 (just below the threshold), 50, 100 Pa and 4 wet ones
+    # (150 exactly is wet)
+    trace = np.array([50.0, 100.0, 150.0, 1000.0, 2000.0, 500.0, 50.0, 149.9, 50.0, 100.0])
+    dry = scoring.dry_phase_offset(trace)
+    dry_sum = 50.0 + 100.0 + 50.0 + 149.9 + 50.0 + 100.0
+    assert dry["share"] == pytest.approx(dry_sum / trace.sum(), rel=1e-12)
+    assert dry["level_pa"] == pytest.approx(dry_sum / 6, rel=1e-12)
+    assert dry["wet_fraction"] == pytest.approx(0.4, abs=1e-12)
+    # the threshold is an argument
+    low = scoring.dry_phase_offset(trace, threshold=60.0)
+    assert low["wet_fraction"] == pytest.approx(0.7, abs=1e-12)
+    assert low["level_pa"] == pytest.approx(50.0, rel=1e-12)
+    everything_wet = scoring.dry_phase_offset(trace, threshold=0.0)
+    assert everything_wet["share"] == 0.0 and np.isnan(everything_wet["level_pa"])
+
+
+def test_the_dry_share_of_the_measured_trace():
+    """The measured trace on the score's bins: its dry phase (below 150 Pa) is about 10 % of its
+    period mean (README: 80-100 Pa between impacts). Measured: share 9.69 %, dry level 75.5 Pa,
+    wet fraction 0.45. The tolerance is that of the threshold, not a fit: anywhere in the gap
+    between the highest reading between impacts (105 Pa) and the impacts' flanks, 120-250 Pa,
+    the share is 9.2-11.5 % and the wet fraction 0.41-0.47."""
+    series = find_measured_series("sloshing_T1.3", "P1")
+    _, trace = scoring.measured_on_bins(series.abscissa, series.pressure)
+    trace = np.minimum(trace, scoring.SCORE_CLIP_PA)
+    dry = scoring.dry_phase_offset(trace)
+    print(f"dry phase of the measured trace: {dry}")
+    for threshold in (120.0, scoring.WET_THRESHOLD_PA, 200.0, 250.0):
+        other = scoring.dry_phase_offset(trace, threshold)
+        assert 0.085 <= other["share"] <= 0.12, (threshold, other)
+        assert 0.40 <= other["wet_fraction"] <= 0.47, (threshold, other)
+    assert 0.085 <= dry["share"] <= 0.12
+    # the dry level: the trace's readings between impacts, 43-105 Pa on the bins
+    assert 60.0 <= dry["level_pa"] <= 100.0
+    # a simulation exact on the wet phase and dry elsewhere: -share over the whole period
+    simulated = np.where(trace >= scoring.WET_THRESHOLD_PA, trace, 0.0)
+    score = scoring.score_curves((np.arange(200) + 0.5) / 200, simulated, trace)
+    assert score.shift_bins == 0
+    assert score.impulse_error == pytest.approx(-dry["share"], rel=1e-12)
+    assert score.wet_impulse_error == pytest.approx(0.0, abs=1e-12)
+
+
 def synthetic_run(path, scene_name="sloshing_T1.3", periods=18):
     """A run file with the variables the score reads: P1 on both walls follows the measured
     curve of :func:`impact`, 90 % of it on the left wall, half a period later on the right."""
@@ -149,8 +224,22 @@ def test_score_run_and_the_command_line(tmp_path, capsys):
     assert ratio == pytest.approx(0.9, rel=1e-3)
     assert statistics["measured_impulse_error_left"] == series[0]["impulse_error"]
     assert statistics["measured_rms_pressure_right"] == series[1]["rms_pa"]
+    # the wet-phase scores are run statistics too, one pair per wall
+    assert statistics["measured_wet_impulse_error_left"] == series[0]["wet_impulse_error"]
+    assert statistics["measured_wet_rms_pressure_right"] == series[1]["wet_rms_pa"]
+    assert {
+        f"measured_{q}{w}"
+        for q in ("impulse_error", "rms_pressure", "wet_impulse_error", "wet_rms_pressure")
+        for w in ("_left", "_right")
+    } == set(statistics.index)
+    with xr.open_dataset(run) as ds:
+        units = study.measured_scores(ds).set_index("statistic")["units"]
+    assert units["measured_wet_impulse_error_left"] == "1"
+    assert units["measured_wet_rms_pressure_left"] == "Pa"
     assert scoring.main([str(run)]) == 0
-    assert "P1_right" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "P1_right" in out and "wet_impulse_error" in out and "wet_rms_pa" in out
+    assert "dry phase of the measured sloshing_T1.3 P1 trace" in out
     short = synthetic_run(tmp_path / "short.nc", periods=12)
     assert scoring.main([str(short)]) == 1
     assert "does not cover 18 forcing periods" in capsys.readouterr().err

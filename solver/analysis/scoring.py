@@ -11,7 +11,15 @@ them:
 3. clip both at 2500 Pa (the chart the trace was digitised from is clipped there);
 4. align the simulation by the circular shift of whole bins that maximises the cross-correlation
    of the two curves with their means removed (the trace's phase origin is arbitrary);
-5. impulse error = mean(sim) / mean(measured) - 1 and RMS = sqrt(mean((sim - measured)^2)).
+5. impulse error = mean(sim) / mean(measured) - 1 and RMS = sqrt(mean((sim - measured)^2));
+6. the wet phase: the same two errors over the bins where the clipped measured trace reads at
+   least :data:`WET_THRESHOLD_PA` only, on the curves aligned in step 4 (the alignment is that
+   of the whole period): wet impulse error = sum(sim) / sum(measured) - 1 and wet RMS =
+   sqrt(mean((sim - measured)^2)) over those bins. Between impacts the trace reads 80-100 Pa
+   where every simulated P1 is out of the water; that dry-phase offset is about 10 % of the
+   trace's period mean and enters the whole-period impulse error as a deficit no simulation
+   can close (:func:`dry_phase_offset` measures it). Step 6 is the project's, not part of the
+   published procedure: the published scores are those of step 5.
 
 Bin means, not the series interpolated at the bin centres: one point per period and bin makes
 the score of a spiky pressure depend on where its samples fall (measured: docs/measured.md).
@@ -35,6 +43,10 @@ SCORED_PERIODS = tuple(range(12, 18))
 SCORE_BINS = 200
 #: both curves are clipped here, Pa (the upper edge of the published chart)
 SCORE_CLIP_PA = 2500.0
+#: the wet phase (step 6): the phase bins where the measured trace reads at least this, Pa.
+#: Above the 80-100 Pa dry-phase level of the trace between impacts, where a simulated P1 is
+#: out of the water (its bins there read 43-105 Pa), far below its 1.8 kPa peaks
+WET_THRESHOLD_PA = 150.0
 
 
 @dataclass(frozen=True)
@@ -44,7 +56,11 @@ class Score:
     ``phase`` the bin centres, ``simulated`` the aligned, clipped phase average of the
     simulation and ``measured`` the clipped measured trace on the bins (Pa); ``shift_bins``
     the circular shift applied to the simulation (``simulated[j] = raw[(j + shift) % n]``);
-    ``impulse_error`` (fraction) and ``rms_pa``.
+    ``impulse_error`` (fraction) and ``rms_pa`` over the whole period (step 5);
+    ``wet_impulse_error`` (sum of ``simulated`` over the wet bins / sum of ``measured`` over
+    them - 1, a fraction) and ``wet_rms_pa`` (RMS of ``simulated - measured`` over the wet
+    bins, Pa) over the wet phase (step 6: the bins where ``measured`` >= ``wet_threshold_pa``),
+    on the same aligned curves; NaN when no bin is wet.
     """
 
     phase: np.ndarray
@@ -53,6 +69,9 @@ class Score:
     shift_bins: int
     impulse_error: float
     rms_pa: float
+    wet_impulse_error: float = math.nan
+    wet_rms_pa: float = math.nan
+    wet_threshold_pa: float = WET_THRESHOLD_PA
 
     @property
     def shift_phase(self) -> float:
@@ -110,15 +129,44 @@ def best_circular_shift(simulated: np.ndarray, measured: np.ndarray) -> int:
     return int(np.argmax(np.round(correlation / scale, 12)))
 
 
+def dry_phase_offset(measured: np.ndarray, threshold: float = WET_THRESHOLD_PA) -> dict:
+    """The dry-phase offset of a measured trace on the phase bins (``measured_on_bins``;
+    pass the clipped one, ``Score.measured``, for the score's own numbers). The dry bins are
+    those below ``threshold`` Pa, the wet ones the rest (step 6). Returns
+
+    - ``share``: the part of the trace's period mean contributed by the dry bins, sum over the
+      dry bins / sum over all bins (a fraction; what a simulation that is exact on the wet
+      phase and 0 on the dry phase has as whole-period impulse error, with the sign flipped);
+    - ``level_pa``: the mean measured pressure over the dry bins, Pa (NaN when none is dry);
+    - ``wet_fraction``: the fraction of the bins that are wet.
+    """
+    measured = np.asarray(measured, float)
+    wet = measured >= threshold
+    total = float(np.sum(measured))
+    dry_sum = float(np.sum(measured[~wet]))
+    return {
+        "share": dry_sum / total if total != 0 else math.nan,
+        "level_pa": float(np.mean(measured[~wet])) if np.any(~wet) else math.nan,
+        "wet_fraction": float(np.mean(wet)) if measured.size else math.nan,
+    }
+
+
 def score_curves(
-    phase: np.ndarray, simulated: np.ndarray, measured: np.ndarray, clip: float = SCORE_CLIP_PA
+    phase: np.ndarray,
+    simulated: np.ndarray,
+    measured: np.ndarray,
+    clip: float = SCORE_CLIP_PA,
+    wet_threshold: float = WET_THRESHOLD_PA,
 ) -> Score:
-    """Steps 3-5 on two curves already on the same bins."""
+    """Steps 3-6 on two curves already on the same bins."""
     simulated = np.minimum(np.asarray(simulated, float), clip)
     measured = np.minimum(np.asarray(measured, float), clip)
     shift = best_circular_shift(simulated, measured)
     aligned = np.roll(simulated, -shift)
     mean_measured = float(np.mean(measured))
+    # step 6: the wet bins of the measured trace, on the curves aligned over the whole period
+    wet = measured >= wet_threshold
+    wet_measured = float(np.sum(measured[wet]))
     return Score(
         phase=np.asarray(phase, float),
         simulated=aligned,
@@ -128,6 +176,13 @@ def score_curves(
         if mean_measured != 0
         else math.nan,
         rms_pa=float(np.sqrt(np.mean((aligned - measured) ** 2))),
+        wet_impulse_error=float(np.sum(aligned[wet])) / wet_measured - 1.0
+        if wet_measured != 0
+        else math.nan,
+        wet_rms_pa=float(np.sqrt(np.mean((aligned[wet] - measured[wet]) ** 2)))
+        if np.any(wet)
+        else math.nan,
+        wet_threshold_pa=float(wet_threshold),
     )
 
 
@@ -180,7 +235,8 @@ def score_run(ds, measured) -> list[dict]:
     """Score every P1 probe (``P1``, ``P1_left``, ``P1_right``, ...) of a sloshing run covering
     18 forcing periods against a measured series (:class:`experiments.MeasuredSeries`, phase-
     folded), for each pressure of :data:`SCORED_VARIABLES` the run has. One row per probe and
-    variable: ``probe, variable, suffix, impulse_error, rms_pa, shift_phase``, plus ``score``
+    variable: ``probe, variable, suffix, impulse_error, rms_pa`` (whole period, step 5),
+    ``wet_impulse_error, wet_rms_pa`` (the wet phase, step 6), ``shift_phase``, plus ``score``
     (the :class:`Score`). Empty when the run does not cover 18 periods."""
     import json
 
@@ -209,6 +265,8 @@ def score_run(ds, measured) -> list[dict]:
                     "suffix": probe.removeprefix("P1") + suffix,
                     "impulse_error": score.impulse_error,
                     "rms_pa": score.rms_pa,
+                    "wet_impulse_error": score.wet_impulse_error,
+                    "wet_rms_pa": score.wet_rms_pa,
                     "shift_phase": score.shift_phase,
                     "score": score,
                 }
@@ -218,7 +276,10 @@ def score_run(ds, measured) -> list[dict]:
 
 def main(argv=None) -> int:
     """``python -m solver.analysis.scoring RUN.nc ...``: the scores of sloshing runs against
-    the measured trace of their scene, one row per run, probe and pressure."""
+    the measured trace of their scene, one row per run, probe and pressure: the whole-period
+    ``impulse_error`` and ``rms_pa`` (step 5), the wet-phase ``wet_impulse_error`` and
+    ``wet_rms_pa`` (step 6) and the alignment ``shift_phase``; then one line per measured trace
+    with its dry-phase offset (:func:`dry_phase_offset`)."""
     import argparse
     import json
     import sys
@@ -231,7 +292,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", help="run.nc files of python -m solver run")
     args = parser.parse_args(argv)
-    rows = []
+    rows, offsets = [], {}
     for path in args.runs:
         with xr.open_dataset(path) as ds:
             scene = json.loads(ds.attrs["scene_json"])
@@ -240,7 +301,9 @@ def main(argv=None) -> int:
                 print(f"{path}: no measured series for {scene['name']}", file=sys.stderr)
                 continue
             found = score_run(ds.load(), measured)
-            if not found:
+            if found:  # the clipped trace on the bins, as scored
+                offsets.setdefault(scene["name"], found[0]["score"].measured)
+            else:
                 print(f"{path}: does not cover 18 forcing periods", file=sys.stderr)
             for row in found:
                 rows.append(
@@ -254,6 +317,13 @@ def main(argv=None) -> int:
     if rows:
         with pd.option_context("display.width", 200, "display.max_colwidth", 60):
             print(pd.DataFrame(rows).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+        for name, trace in offsets.items():
+            dry = dry_phase_offset(trace)
+            print(
+                f"dry phase of the measured {name} P1 trace (bins below {WET_THRESHOLD_PA:g} Pa, "
+                f"clipped at {SCORE_CLIP_PA:g} Pa): {dry['share']:.1%} of its period mean, "
+                f"mean {dry['level_pa']:.0f} Pa, wet fraction {dry['wet_fraction']:.1%}"
+            )
     return 0 if rows else 1
 
 
