@@ -9,6 +9,11 @@ The project holds the measured P1 pressure of the Hu-Kashiwagi-Kishev (2004) exp
 T = 1.3 s (phase-folded); none exists for T = 1.7 s, where :func:`find_measured_series` returns
 ``None``. Measured data must never be fabricated or digitised approximately without a cited
 source.
+
+It also reads the measured data of SPHERIC benchmark test 10 (lateral impact with water,
+``data/experiments/spheric10_lateral_water/``, byte-exact copies of the benchmark's text files,
+not in the CSV + YAML format): :func:`spheric10_measured_peaks` (the first four impact peaks at
+sensor 1 in 102 repetitions) and :func:`spheric10_reference_record` (the S1 record of one).
 """
 
 from __future__ import annotations
@@ -150,3 +155,92 @@ def find_measured_series(
     if len(matches) > 1:
         raise ValueError(f"several measured series for case {case!r}, sensor {sensor!r}: {matches}")
     return load_measured_series(matches[0])
+
+
+#: folder of the measured data of SPHERIC benchmark test 10, lateral impact with water
+SPHERIC10_DIR = EXPERIMENTS_DIR / "spheric10_lateral_water"
+#: the peaks of the first four impacts at sensor 1, 102 repetitions, mbar
+SPHERIC10_PEAKS_FILE = "Water_4first_peak_lateral_impact_tto_0_85_H93_B1X.txt"
+#: the S1 record of the reference repetition (row 8 of the peaks file), Pa, (min, max) pairs
+SPHERIC10_RECORD_FILE = "EXP_Pressure_SPHERIC_Benchmark#10.txt"
+#: Pa per mbar
+PA_PER_MBAR = 100.0
+#: columns of :func:`spheric10_measured_peaks`
+SPHERIC10_PEAK_COLUMNS = ["repetition", "impact", "peak_pa"]
+
+_SPHERIC10_SOURCE = (
+    "Souto-Iglesias & Botia-Vera, SPHERIC benchmark test 10, 'Sloshing in a rolling "
+    "rectangular tank: impact pressure' (CEHINAV, UPM, 2011/2012)"
+)
+
+
+def spheric10_measured_peaks(path: str | Path | None = None) -> pd.DataFrame:
+    """The measured peak pressure of the first four impacts at sensor 1 of SPHERIC benchmark
+    test 10 (lateral impact with water, 93 mm fill) in each of its 102 repetitions.
+
+    Source: Souto-Iglesias & Botia-Vera, SPHERIC benchmark test 10, "Sloshing in a rolling
+    rectangular tank: impact pressure" (CEHINAV, Universidad Politecnica de Madrid,
+    2011/2012); Souto-Iglesias, Botia-Vera & Bulian, ISOPE 2011. The file
+    ``Water_4first_peak_lateral_impact_tto_0_85_H93_B1X.txt`` of
+    ``data/experiments/spheric10_lateral_water/`` (provenance and statistics in its README) is
+    tab-separated: line 1 ``Pressure in mBar``, line 2 the column names, then one row of four
+    peaks (mbar) per repetition. ``path`` overrides the file.
+
+    Returns a long-form table with the columns ``repetition`` (1 .. 102, the file's row),
+    ``impact`` (1 .. 4) and ``peak_pa`` (Pa: 1 mbar = 100 Pa), sorted by repetition then
+    impact; ``attrs["source"]`` names the source. Raises ValueError when line 1 does not give
+    mbar, a row does not have four finite values, or the file has no rows.
+    """
+    path = Path(SPHERIC10_DIR / SPHERIC10_PEAKS_FILE if path is None else path)
+    with path.open(encoding="utf-8") as stream:
+        unit = stream.readline().strip()
+    if unit.lower() != "pressure in mbar":
+        raise ValueError(f"{path}: line 1 must be 'Pressure in mBar', got {unit!r}")
+    table = pd.read_csv(path, sep="\t", skiprows=1)
+    values = table.to_numpy(dtype=float)
+    if values.ndim != 2 or values.shape[0] == 0 or values.shape[1] != 4:
+        raise ValueError(f"{path}: expected rows of 4 peaks, got shape {values.shape}")
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"{path}: every peak must be a finite number")
+    repetitions, impacts = values.shape
+    peaks = pd.DataFrame(
+        {
+            "repetition": np.repeat(np.arange(1, repetitions + 1), impacts),
+            "impact": np.tile(np.arange(1, impacts + 1), repetitions),
+            "peak_pa": values.ravel() * PA_PER_MBAR,
+        }
+    )
+    peaks.attrs["source"] = _SPHERIC10_SOURCE
+    return peaks
+
+
+def spheric10_reference_record(path: str | Path | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The measured S1 pressure record of the reference repetition of SPHERIC benchmark test 10
+    (lateral impact with water; row 8 of :func:`spheric10_measured_peaks`), sorted by time.
+
+    Source: Souto-Iglesias & Botia-Vera, SPHERIC benchmark test 10, "Sloshing in a rolling
+    rectangular tank: impact pressure" (CEHINAV, Universidad Politecnica de Madrid,
+    2011/2012), as shipped with the DualSPHysics examples (``examples/main/05_SloshingTank``).
+    The file ``EXP_Pressure_SPHERIC_Benchmark#10.txt`` of
+    ``data/experiments/spheric10_lateral_water/`` (see its README): line 1 a URL, line 2
+    ``time  Pressure(Pa)``, then the t = 0 sample and one (min, max) pair per 5 ms window of
+    the 20 kHz record, min first, so the rows are *not* in time order. ``path`` overrides the
+    file.
+
+    Returns ``(time_s, pressure_pa)``: time in s (0 to 8.35 s, t = 0 the start of the roll
+    record) strictly increasing, gauge pressure in Pa. Raises ValueError for a header that is
+    not ``time, Pressure(Pa)``, non-finite values or a time that occurs twice.
+    """
+    path = Path(SPHERIC10_DIR / SPHERIC10_RECORD_FILE if path is None else path)
+    table = pd.read_csv(path, sep="\t", skiprows=1)
+    columns = [str(name).strip() for name in table.columns]
+    if columns != ["time", "Pressure(Pa)"]:
+        raise ValueError(f"{path}: columns must be ['time', 'Pressure(Pa)'], found {columns}")
+    values = table.to_numpy(dtype=float)
+    if values.shape[0] < 2 or not np.all(np.isfinite(values)):
+        raise ValueError(f"{path}: need at least 2 rows of finite values")
+    order = np.argsort(values[:, 0], kind="stable")
+    time, pressure = values[order, 0], values[order, 1]
+    if np.any(np.diff(time) <= 0.0):
+        raise ValueError(f"{path}: a time occurs twice")
+    return time, pressure

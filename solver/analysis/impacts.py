@@ -32,6 +32,11 @@ integral of the *raw* record over [start, end] (Pa s). The k-th impact is the k-
 start perturbation of the particles (docs/statistics.md), summarised by the mean, the sample
 standard deviation and the 5 and 95 percentiles over the members, to set beside the scatter of
 the benchmark's repetitions.
+
+*Measured comparison* (:func:`measured_comparison`): the members' peaks (:func:`member_impacts`
+of the study's member table) against the benchmark's 102 measured repetitions
+(:func:`solver.analysis.experiments.spheric10_measured_peaks`): the ratio of the medians and
+the percentile rank of the simulated median among the repetitions.
 """
 
 from __future__ import annotations
@@ -371,3 +376,168 @@ def impact_ensemble_table(members: pd.DataFrame) -> pd.DataFrame:
         kind="stable",
     )
     return table.drop(columns=["_impact", "_quantity"]).reset_index(drop=True)
+
+
+#: columns of :func:`member_impacts`
+MEMBER_IMPACT_COLUMNS = [
+    "case",
+    "method",
+    "l0_mm",
+    "member",
+    "impact",
+    "peak_pa",
+    "time_s",
+    "impulse_pa_s",
+]
+
+#: columns of :func:`measured_comparison`
+MEASURED_COMPARISON_COLUMNS = [
+    "method",
+    "l0_mm",
+    "impact",
+    "members",
+    "sim_peak_median_pa",
+    "sim_peak_mean_pa",
+    "sim_impulse_median_pa_s",
+    "sim_impulse_mean_pa_s",
+    "repetitions",
+    "measured_median_pa",
+    "measured_mean_pa",
+    "measured_std_pa",
+    "measured_p5_pa",
+    "measured_p95_pa",
+    "median_ratio",
+    "measured_fraction_below",
+]
+
+
+def member_impacts(members: pd.DataFrame, case: str | None = None) -> pd.DataFrame:
+    """Per-member impact values (:data:`MEMBER_IMPACT_COLUMNS`) from the study's member table.
+
+    ``members``: long form with the columns ``case, method, l0_mm, member, statistic, value``
+    (``reports/data/members.csv``; an optional ``completed`` column keeps the completed runs
+    only, as the impacts table does). The rows of the impact statistics
+    (:data:`IMPACT_STATISTIC`, written by :func:`impact_statistics`) of ``case`` (all cases
+    when None) become one row per (case, method, l0_mm, member, impact) with ``peak_pa``,
+    ``time_s`` and ``impulse_pa_s`` (NaN where a quantity is absent), sorted by case, method,
+    spacing (coarse to fine), member and impact. Empty (with the columns) when none match.
+    Raises ValueError for a missing column.
+    """
+    missing = [column for column in _MEMBER_COLUMNS if column not in members.columns]
+    if missing:
+        raise ValueError(f"members lacks the columns {missing}")
+    keep = members["statistic"].astype(str).str.fullmatch(IMPACT_STATISTIC.pattern)
+    if case is not None:
+        keep &= members["case"] == case
+    if "completed" in members.columns:
+        keep &= members["completed"].astype(bool)
+    frame = members[keep]
+    if not len(frame):
+        return pd.DataFrame(columns=MEMBER_IMPACT_COLUMNS)
+    parts = frame["statistic"].str.extract(IMPACT_STATISTIC.pattern)
+    frame = frame.assign(
+        l0_mm=frame["l0_mm"].astype(float),
+        member=frame["member"].astype(int),
+        impact=parts[0].astype(int).to_numpy(),
+        quantity=parts[1].to_numpy(),
+        value=frame["value"].astype(float),
+    )
+    index = ["case", "method", "l0_mm", "member", "impact", "quantity"]
+    wide = frame.groupby(index)["value"].first().unstack("quantity")
+    names = {"pressure": "peak_pa", "time": "time_s", "impulse": "impulse_pa_s"}
+    wide = wide.rename(columns=names).reindex(columns=list(names.values())).reset_index()
+    wide.columns.name = None
+    wide = wide.sort_values(
+        ["case", "method", "l0_mm", "member", "impact"],
+        ascending=[True, True, False, True, True],
+        kind="stable",
+    )
+    return wide[MEMBER_IMPACT_COLUMNS].reset_index(drop=True)
+
+
+def measured_comparison(simulated: pd.DataFrame, measured: pd.DataFrame) -> pd.DataFrame:
+    """Simulated impact peaks against the measured repetitions, one row per (method, l0_mm,
+    impact) of ``simulated`` (:data:`MEASURED_COMPARISON_COLUMNS`).
+
+    ``simulated``: columns ``method, l0_mm, member, impact, peak_pa`` and optionally
+    ``impulse_pa_s`` (e.g. :func:`member_impacts`); ``measured``: columns ``impact, peak_pa``
+    (:func:`solver.analysis.experiments.spheric10_measured_peaks`, the 102 repetitions of
+    SPHERIC test 10). Non-finite values are left out. Per row:
+
+    * ``members``: simulated members with a finite peak; ``sim_peak_median_pa`` and
+      ``sim_peak_mean_pa`` over them (with one member both are that realization's value);
+      ``sim_impulse_median_pa_s`` and ``sim_impulse_mean_pa_s`` likewise (NaN without an
+      impulse column: the benchmark publishes no impulse, so it has no measured counterpart);
+    * ``repetitions``: measured repetitions of that impact; ``measured_median_pa``,
+      ``measured_mean_pa``, ``measured_std_pa`` (ddof = 1), ``measured_p5_pa`` and
+      ``measured_p95_pa`` (numpy.percentile, "linear"); all NaN when the impact has no
+      measured repetition;
+    * ``median_ratio``: ``sim_peak_median_pa / measured_median_pa``;
+    * ``measured_fraction_below``: the fraction of the measured repetitions strictly below the
+      simulated median (its percentile rank among the repetitions, 0 .. 1; 0.5 is the measured
+      median, below 0.05 or above 0.95 outside the measured 5-95 % range).
+
+    Rows sorted by method, spacing from coarse to fine, impact. Raises ValueError for a missing
+    column or a member listed twice for one (method, l0_mm, impact).
+    """
+    need = {"simulated": (simulated, ["method", "l0_mm", "member", "impact", "peak_pa"])}
+    need["measured"] = (measured, ["impact", "peak_pa"])
+    for name, (table, columns) in need.items():
+        missing = [column for column in columns if column not in table.columns]
+        if missing:
+            raise ValueError(f"{name} lacks the columns {missing}")
+    keys = ["method", "l0_mm", "impact"]
+    sim = simulated.assign(
+        l0_mm=simulated["l0_mm"].astype(float), impact=simulated["impact"].astype(int)
+    )
+    repeated = sim.duplicated(keys + ["member"])
+    if repeated.any():
+        first = sim[repeated].iloc[0]
+        raise ValueError(f"member {first['member']!r} appears twice for {tuple(first[keys])}")
+    observed = {
+        int(k): _finite(group["peak_pa"])
+        for k, group in measured.groupby(measured["impact"].astype(int))
+    }
+    rows = []
+    for (method, l0_mm, impact), group in sim.groupby(keys):
+        peak = _finite(group["peak_pa"])
+        impulse = _finite(group["impulse_pa_s"]) if "impulse_pa_s" in group else np.zeros(0)
+        x = observed.get(int(impact), np.zeros(0))
+        sim_median = float(np.median(peak)) if peak.size else math.nan
+        if x.size:
+            p5, p95 = np.percentile(x, [5.0, 95.0], method="linear")
+            median = float(np.median(x))
+            summary = [
+                median,
+                float(np.mean(x)),
+                float(np.std(x, ddof=1)) if x.size > 1 else math.nan,
+                float(p5),
+                float(p95),
+                sim_median / median if median != 0.0 else math.nan,
+                float(np.mean(x < sim_median)) if peak.size else math.nan,
+            ]
+        else:
+            summary = [math.nan] * 7
+        rows.append(
+            [
+                method,
+                float(l0_mm),
+                int(impact),
+                int(peak.size),
+                sim_median,
+                float(np.mean(peak)) if peak.size else math.nan,
+                float(np.median(impulse)) if impulse.size else math.nan,
+                float(np.mean(impulse)) if impulse.size else math.nan,
+                int(x.size),
+                *summary,
+            ]
+        )
+    table = pd.DataFrame(rows, columns=MEASURED_COMPARISON_COLUMNS)
+    table = table.sort_values(keys, ascending=[True, False, True], kind="stable")
+    return table.reset_index(drop=True)
+
+
+def _finite(values) -> np.ndarray:
+    """The finite values of a column as a float array."""
+    x = np.asarray(values, dtype=float).ravel()
+    return x[np.isfinite(x)]
