@@ -92,11 +92,15 @@ rule spheric10_figure:
     input:
         runs=case_runs("spheric10", "run.nc", finest("spheric10")),
         impacts="reports/data/impacts.csv",
+        members="reports/data/members.csv",
     output:
         **figure_outputs("spheric10_impacts", "../report/spheric10.rst", "Rolling tank"),
     params:
         probe=CASES["spheric10"]["probe"],
-        title="SPHERIC test 10, lateral impact (blind): S1, original, present and stabilised",
+        title=(
+            "SPHERIC test 10, lateral impact (measured: 102 repetitions): S1, original, "
+            "present and stabilised"
+        ),
     log:
         "reports/logs/spheric10_figure.log",
     script:
@@ -106,6 +110,7 @@ rule spheric10_figure:
 rule convergence_figure:
     input:
         ensemble="reports/data/ensemble.csv",
+        members="reports/data/members.csv",
     output:
         **figure_outputs("convergence", "../report/convergence.rst", "Convergence"),
     log:

@@ -537,31 +537,45 @@ def work_precision_table(
     """One point per (case, method, spacing): the median job wall time of the members and the
     error of the case's statistic (:data:`WORK_PRECISION_METRIC`) from its ensemble median.
 
-    For error metrics the error is the median itself (against measurement or theory); for the
-    others ``|f - f_ref| / |f_ref|`` with f_ref the Richardson-extrapolated value when the
-    statistic converges with an order (:func:`convergence_table`), else the finest spacing's
-    median (whose own error is then 0 and is left out of the log plot). ``error_bar`` is the
-    ensemble spread in the same unit; ``error_definition`` says which reference. Runs scored
-    against the measured trace add a point per score of :data:`MEASURED_WORK_PRECISION`
-    (case ``<case> vs measured: ...``).
+    For error metrics the error is the median itself (against measurement or theory,
+    ``reference`` 0). For the others ``|f - f_ref| / |f_ref|``: with f_ref the
+    Richardson-extrapolated value where the statistic converges with an order (verdict
+    ``order p`` of :func:`convergence_table`), an *error vs the Richardson estimate*; else
+    f_ref is the finest spacing's own median and the error is a *self-convergence difference*
+    (zero at the finest spacing itself, which the log plot leaves out). ``reference`` is
+    f_ref, ``error_bar`` the ensemble spread in the unit of the error, ``error_definition``
+    says which reference; ``members`` the members run, ``completed`` those the median is from
+    (1: one realization, no spread). Runs scored against the measured trace add a point per
+    score of :data:`MEASURED_WORK_PRECISION` (case ``<case> vs measured: ...``). ``left_out``:
+    why the point's case is left out of the figure (:func:`work_precision_left_out`), else "".
     """
     wall = pd.DataFrame(
         [(s["ensemble"], s["method"], float(s["l0_mm"]), s["job_wall_s"]) for s in summaries],
         columns=["case", "method", "l0_mm", "wall_time_s"],
     )
     kinds = {s["ensemble"]: s["kind"] for s in summaries}
+
+    def ensemble_rows(case, method, statistic):
+        return ensemble[
+            (ensemble["case"] == case)
+            & (ensemble["method"] == method)
+            & (ensemble["statistic"] == statistic)
+        ]
+
+    def completed_of(row, times):
+        if len(row) and "completed" in row:
+            return int(row["completed"].iloc[0])
+        return len(times)
+
     rows = []
     for (case, method, l0_mm), times in wall.groupby(["case", "method", "l0_mm"], sort=False):
         metric = WORK_PRECISION_METRIC[kinds[case]]
-        row = ensemble[
-            (ensemble["case"] == case)
-            & (ensemble["method"] == method)
-            & (ensemble["l0_mm"].astype(float) == l0_mm)
-            & (ensemble["statistic"] == metric)
-        ]
+        rows_of_metric = ensemble_rows(case, method, metric)
+        row = rows_of_metric[rows_of_metric["l0_mm"].astype(float) == l0_mm]
         value = float(row["median"].iloc[0]) if len(row) else math.nan
         spread = float(row["spread"].iloc[0]) if len(row) else math.nan
         if metric in ERROR_METRICS:
+            ref = 0.0
             error, bar = value, spread
             definition = f"{metric} (vs {ERROR_METRICS[metric]})"
         else:
@@ -570,36 +584,43 @@ def work_precision_table(
                 & (convergence["method"] == method)
                 & (convergence["statistic"] == metric)
             ]
-            ref, how = math.nan, "finest spacing"
-            if len(conv):
-                converges = str(conv["verdict"].iloc[0]).startswith("order")
-                if converges and np.isfinite(conv["extrapolated"].iloc[0]):
-                    ref, how = float(conv["extrapolated"].iloc[0]), "Richardson"
-                else:
-                    ref = float(conv["finest"].iloc[0])
+            finite = rows_of_metric[np.isfinite(rows_of_metric["median"].to_numpy(float))]
+            ref = math.nan
+            definition = f"{metric}: self-convergence difference, no finite value"
+            ordered = len(conv) and str(conv["verdict"].iloc[0]).startswith("order")
+            if ordered and np.isfinite(conv["extrapolated"].iloc[0]):
+                ref = float(conv["extrapolated"].iloc[0])
+                definition = (
+                    f"{metric}: relative error vs the Richardson estimate "
+                    f"(order p = {float(conv['order'].iloc[0]):.2g})"
+                )
+            elif len(finite):
+                finest = finite.loc[finite["l0_mm"].astype(float).idxmin()]
+                ref = float(finest["median"])
+                definition = (
+                    f"{metric}: relative self-convergence difference vs the finest spacing "
+                    f"(l0 = {float(finest['l0_mm']):g} mm)"
+                )
             ok = np.isfinite(ref) and ref != 0
             error = abs(value - ref) / abs(ref) if ok else math.nan
             bar = spread / abs(ref) if ok else math.nan
-            definition = f"relative error of the {metric} vs the {how}"
         rows.append(
             {
                 "case": case,
                 "method": method,
                 "l0_mm": l0_mm,
                 "members": len(times),
+                "completed": completed_of(row, times),
                 "wall_time_s": float(times["wall_time_s"].median()),
                 "error": error,
                 "error_bar": bar,
+                "reference": ref,
                 "error_definition": definition,
             }
         )
         for statistic, name, definition in MEASURED_WORK_PRECISION:
-            row = ensemble[
-                (ensemble["case"] == case)
-                & (ensemble["method"] == method)
-                & (ensemble["l0_mm"].astype(float) == l0_mm)
-                & (ensemble["statistic"] == statistic)
-            ]
+            row = ensemble_rows(case, method, statistic)
+            row = row[row["l0_mm"].astype(float) == l0_mm]
             if not len(row) or not np.isfinite(float(row["median"].iloc[0])):
                 continue
             rows.append(
@@ -608,13 +629,60 @@ def work_precision_table(
                     "method": method,
                     "l0_mm": l0_mm,
                     "members": len(times),
+                    "completed": completed_of(row, times),
                     "wall_time_s": float(times["wall_time_s"].median()),
                     "error": abs(float(row["median"].iloc[0])),
                     "error_bar": float(row["spread"].iloc[0]),
+                    "reference": 0.0,
                     "error_definition": definition,
                 }
             )
-    return pd.DataFrame(rows)
+    table = pd.DataFrame(rows, columns=WORK_PRECISION_COLUMNS)
+    reasons = dict(work_precision_left_out(table))
+    table["left_out"] = table["case"].map(reasons).fillna("")
+    return table
+
+
+#: columns of :func:`work_precision_table` (``left_out`` is added last)
+WORK_PRECISION_COLUMNS = [
+    "case",
+    "method",
+    "l0_mm",
+    "members",
+    "completed",
+    "wall_time_s",
+    "error",
+    "error_bar",
+    "reference",
+    "error_definition",
+]
+
+
+def work_precision_left_out(points: pd.DataFrame) -> list[tuple[str, str]]:
+    """The cases of a :func:`work_precision_table` without a positive finite error, which the
+    error-against-run-time figure leaves out, each with the reason: ``(case, reason)``."""
+    out = []
+    for case, sub in points.groupby("case", sort=False):
+        error = sub["error"].to_numpy(float)
+        if np.any(np.isfinite(error) & (error > 0)):
+            continue
+        spacings = sorted({float(v) for v in sub["l0_mm"]})
+        completed = sub["completed"].to_numpy(float) if "completed" in sub else np.ones(len(sub))
+        if len(spacings) < 2:
+            reason = (
+                f"one spacing (l0 = {spacings[0]:g} mm): no self-convergence difference "
+                "without a second spacing"
+                if spacings
+                else "no runs"
+            )
+        elif np.all(completed == 0):
+            reason = "every member unstable: no statistic"
+        elif not np.isfinite(error).any():
+            reason = "no finite error (statistic missing or runs unstable)"
+        else:
+            reason = "zero error at every spacing"
+        out.append((str(case), reason))
+    return out
 
 
 def stability_table(summaries: list[dict[str, Any]]) -> pd.DataFrame:
@@ -686,9 +754,12 @@ def measured_scores(ds) -> pd.DataFrame:
     """The scores of a sloshing run against the measured trace of its scene
     (:func:`scoring.score_run`, issue 18) as run statistics: ``measured_impulse_error<s>``
     (ratio of the period means over periods 13-18 minus 1) and ``measured_rms_pressure<s>``
-    (Pa), ``<s>`` the probe's side (``_left``, ``_right``) and ``_mps`` for the MPS pressure
-    of a sub-flow run. Empty when ``data/experiments/`` has no trace for the scene or the run
-    does not cover 18 forcing periods."""
+    (Pa) over the whole period, ``measured_wet_impulse_error<s>`` (1) and
+    ``measured_wet_rms_pressure<s>`` (Pa) the same over the wet phase only (the phase bins
+    where the measured trace reads at least ``scoring.WET_THRESHOLD_PA``, on the same
+    alignment), ``<s>`` the probe's side (``_left``, ``_right``) and ``_mps`` for the MPS
+    pressure of a sub-flow run. Empty when ``data/experiments/`` has no trace for the scene or
+    the run does not cover 18 forcing periods."""
     measured = experiments.find_measured_series(_scene_of(ds)["name"], "P1")
     if measured is None:
         return pd.DataFrame(columns=statistics.RUN_STATISTIC_COLUMNS)
@@ -709,6 +780,23 @@ def measured_scores(ds) -> pd.DataFrame:
                 row["rms_pa"],
                 "Pa",
                 f"RMS of the phase-averaged pressure over periods 13-18 {what}",
+            )
+        )
+        wet = f"on the wet phase (the bins where the trace is >= {scoring.WET_THRESHOLD_PA:g} Pa)"
+        rows.append(
+            (
+                f"measured_wet_impulse_error{row['suffix']}",
+                row["wet_impulse_error"],
+                "1",
+                f"impulse per period over periods 13-18 {wet} {what}, ratio minus 1",
+            )
+        )
+        rows.append(
+            (
+                f"measured_wet_rms_pressure{row['suffix']}",
+                row["wet_rms_pa"],
+                "Pa",
+                f"RMS of the phase-averaged pressure over periods 13-18 {wet} {what}",
             )
         )
     return pd.DataFrame(rows, columns=statistics.RUN_STATISTIC_COLUMNS)
