@@ -23,5 +23,7 @@ rule all:
         "reports/study.html",
         "reports/study.pdf",
         "reports/data/regression_check.txt",
+        # the report checked as a reader meets it (workflow/rules/report.smk)
+        "reports/data/report_check.txt",
         # ParaView files of the snapshot runs (workflow/rules/export.smk)
         VTK,

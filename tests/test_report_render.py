@@ -67,7 +67,13 @@ def sections(tmp_path_factory):
             [(str(png), "A line from two runs.")],
             [(str(gif), "Two frames.")],
         ),
-        Section("Convergence", [], [("Twenty-three columns", wide)]),
+        # a summary table: printed (and split) whatever its length
+        Section(
+            "Convergence",
+            [],
+            [("Twenty-three columns", wide)],
+            summary_tables={"Twenty-three columns"},
+        ),
         Section("Runs", ["All runs."], [("Runs", text)], appendix=True),
     ]
 

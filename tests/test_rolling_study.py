@@ -98,7 +98,7 @@ def test_impact_view_one_row_per_impact_with_nan_spread_for_one_member():
     assert subflow["peak_pa_std"].isna().all() and (subflow["members"] == 1).all()
 
 
-def test_rolling_section_says_blind_air_and_run_up():
+def test_rolling_section_says_measured_air_and_run_up():
     runs = pd.DataFrame(
         {
             "case": ["spheric10"],
@@ -112,9 +112,13 @@ def test_rolling_section_says_blind_air_and_run_up():
         }
     )
     cases = {"spheric10": {"kind": "rolling"}, "dambreak": {"kind": "dambreak"}}
-    section = report.rolling_section(runs, pd.DataFrame(), {}, cases)
+    comparison = pd.DataFrame({"method": ["original"], "impact": [1], "median_ratio": [0.6]})
+    section = report.rolling_section(runs, pd.DataFrame(), {}, cases, comparison)
     text = " ".join(section.paragraphs)
-    assert "not included in this project" in text and "blind" in text
-    assert "entraps air" in text
+    assert "102 repetitions" in text and "blind" not in text
+    assert "entraps air" in text and "No measured impulse exists" in text
+    assert ("Impact peaks at S1 against the 102 measured repetitions", comparison) in [
+        (name, table) for name, table in section.tables
+    ]
     assert "208 mm below the roof" in text
     assert report.rolling_section(runs, None, {}, {"dambreak": {"kind": "dambreak"}}) is None

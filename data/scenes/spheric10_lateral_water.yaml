@@ -7,8 +7,9 @@
 # starting from rest; here the fitted sinusoid with the smooth start of solver.motion.roll over
 # 0.4 s (angle and rate zero at t = 0, on the sinusoid from 0.4 s).  Sensor 1 on the left wall,
 # centre 93 mm above the bottom.  The lateral impact entraps air, which this single-phase model
-# leaves out.  The measured peaks (about 100 repetitions) are not in this project: the case is
-# blind.  Linear theory: T_1 = 1.917 s for the 93 mm fill (solver.analysis.theory).
+# leaves out.  The measured peaks of 102 repetitions are in
+# data/experiments/spheric10_lateral_water/ (the description's "blind" predates them; it is
+# kept so that the scene's fingerprint and its baselines stay).  Linear theory: T_1 = 1.917 s for the 93 mm fill (solver.analysis.theory).
 name: spheric10_lateral_water
 description: SPHERIC test 10, rolling tank, lateral impact, water 93 mm, sensor 1 (blind).
 method: original

@@ -40,7 +40,8 @@ variants:
       sloshing_T1.3_measured:
         {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [15], periods: 18,
          output_interval: 0.001}
-      # SPHERIC test 10, lateral impact (blind): the first four impacts at S1, to t = 8 s
+      # SPHERIC test 10, lateral impact (measured: 102 repetitions): the first four impacts at S1,
+      # to t = 8 s
       spheric10:
         {scene: spheric10_lateral_water, kind: rolling, probe: S1, spacings_mm: [15], end: 8.0,
          output_interval: 5.0e-5}
@@ -102,7 +103,8 @@ variants:
       sloshing_T1.3_measured:
         {scene: sloshing_T1.3, kind: sloshing, probe: P1_left, spacings_mm: [6], periods: 18,
          output_interval: 0.001}
-      # SPHERIC test 10, lateral impact (blind): the first four impacts at S1, to t = 8 s, at
+      # SPHERIC test 10, lateral impact (measured: 102 repetitions): the first four impacts at S1,
+      # to t = 8 s, at
       # one spacing with a second member (the budget), every method; 4, 3, 2 mm are in `full`
       spheric10:
         {scene: spheric10_lateral_water, kind: rolling, probe: S1, spacings_mm: [10], end: 8.0,

@@ -4,6 +4,7 @@
 rule study_report:
     input:
         runs="reports/data/runs.csv",
+        members="reports/data/members.csv",
         convergence="reports/data/convergence.csv",
         work_precision="reports/data/work_precision.csv",
         stability="reports/data/stability.csv",
@@ -22,6 +23,8 @@ rule study_report:
     output:
         html=report("reports/study.html", caption="../report/study.rst", category="Report"),
         pdf="reports/study.pdf",
+        # the long tables, left out of the PDF (the HTML folds them): one CSV each
+        tables=directory("reports/data/tables"),
     params:
         variant=VARIANT,
         study=STUDY,
@@ -29,3 +32,19 @@ rule study_report:
         "reports/logs/study_report.log",
     script:
         "../scripts/study_report.py"
+
+
+rule check_report:
+    # the report as a reader meets it (study.report_check): the PDF's page count and text,
+    # the headline's findings, every figure and linked file, the HTML in headless Chromium
+    input:
+        html="reports/study.html",
+        pdf="reports/study.pdf",
+        tables="reports/data/tables",
+    output:
+        "reports/data/report_check.txt",
+    log:
+        "reports/logs/check_report.log",
+    shell:
+        "python -m study.report_check {input.html} {input.pdf} > {output}.tmp 2> {log}"
+        " && mv {output}.tmp {output} || (cat {output}.tmp >&2; rm -f {output}.tmp; exit 1)"

@@ -11,6 +11,7 @@ from study import report
 sm = snakemake  # noqa: F821
 names = (
     "runs",
+    "members",
     "ensemble",
     "impacts",
     "convergence",
@@ -36,7 +37,9 @@ sections = report.build_sections(
     animations,
 )
 title = f"Sloshing MPS study ({sm.params.study})"
+written = report.write_tables(sections, Path(sm.output.html).parent)
 report.write_html(sections, title, sm.output.html)
 report.write_pdf(sections, title, sm.output.pdf)
 with open(sm.log[0], "w", encoding="utf-8") as log:
     print(f"{len(sections)} sections -> {sm.output.html}, {sm.output.pdf}", file=log)
+    print(f"{len(written)} long tables -> {sm.output.tables}", file=log)

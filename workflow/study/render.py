@@ -3,9 +3,16 @@
 The HTML page and the PDF carry the same content because the PDF *is* the HTML page, laid out
 for print by WeasyPrint (the same document string, the print rules of its style sheet: A4
 pages numbered "page k of n", landscape pages for wide tables, a page break before each
-section). :func:`html_document` numbers the sections, figures and tables, writes the contents
-list, and collects every "MISSING:" paragraph of the sections into one list at the top, after
-the headline section.
+section with figures or wide tables; a section of text and short tables runs on).
+:func:`html_document` numbers the sections, figures and tables, writes the contents list, and
+collects every "MISSING:" paragraph of the sections into one list at the top, after the
+headline section.
+
+A long table (more than :data:`PRINT_ROWS` rows, unless its section keeps it as a summary
+table) is not printed: the HTML shows it as a collapsible section, the PDF gives one line that
+names its CSV file under ``reports/data/tables/`` (:func:`write_tables` writes them), so that the
+PDF stays a document a reader reads. Findings (``Section.findings``) are sentences in a list at
+the top of their section. A table row holding a ``FAIL`` cell is marked (class ``fail``: red).
 
 Tables are made to fit: numbers are rounded to 4 significant digits (integral values without a
 decimal point), column names may break after ``_`` and ``.``, a table with more than
@@ -32,6 +39,12 @@ PORTRAIT_COLUMNS = 9
 LANDSCAPE_COLUMNS = 12
 #: columns that identify a row; repeated in every column group of a split table
 KEY_COLUMNS = ("case", "method", "l0_mm", "impact", "statistic", "run", "test")
+#: a table with more rows is left out of the print (the HTML folds it, the PDF names its CSV)
+PRINT_ROWS = 20
+#: where :func:`write_tables` writes the long tables, relative to the report's folder
+TABLES_FOLDER = "data/tables"
+#: a cell with this text marks its row as a failed check
+FAIL = "FAIL"
 
 MISSING = "MISSING:"
 
@@ -49,6 +62,16 @@ class Section:
     #: relative to the report's folder
     animations: list[tuple[str, str]] = field(default_factory=list)
     appendix: bool = False
+    #: sentences with their numbers, listed at the top of the section
+    findings: list[str] = field(default_factory=list)
+    #: names of tables printed whatever their length (the section's summary tables)
+    summary_tables: set[str] = field(default_factory=set)
+    #: the figures before the tables (the headline's key figures)
+    figures_first: bool = False
+
+    def printed(self, name: str, table: pd.DataFrame) -> bool:
+        """Whether a table goes into the print (the PDF), or only into the HTML and a CSV."""
+        return name in self.summary_tables or len(table) <= PRINT_ROWS
 
 
 STYLE = """
@@ -63,6 +86,11 @@ th{background:#eee;font-weight:600}
 td.text{text-align:left}
 ul.missing{background:#fff3cd;padding:0.6em 0.6em 0.6em 2em;border:1px solid #e0c36a}
 ul.missing li{margin:0.25em 0}
+ul.findings li{margin:0.3em 0}
+tr.fail td{background:#f8d7da;color:#721c24;font-weight:600}
+details.long{margin:0.3em 0 1em}details.long summary{cursor:pointer;font-weight:bold;
+  font-size:13px}
+p.long-ref{display:none}div.scroll{overflow-x:auto}
 figure{margin:1em 0;break-inside:avoid}
 figcaption{font-size:13px;color:#333}img{max-width:100%}
 @page{size:A4;margin:14mm 11mm 16mm 11mm;
@@ -72,12 +100,15 @@ figcaption{font-size:13px;color:#333}img{max-width:100%}
 @media print{
   body{max-width:none;margin:0;font-size:9pt}
   section{break-before:page}
+  section.flow{break-before:auto}
   section:first-of-type{break-before:auto}
   ul.contents{font-size:9pt}
   table{font-size:6.5pt}
   caption{font-size:8pt}
   figcaption{font-size:8pt}
   section.wide{page:wide}
+  details.long{display:none}
+  p.long-ref{display:block;font-size:8pt;margin:0.15em 0}
   thead{display:table-header-group}
   tr{break-inside:avoid}
 }
@@ -129,12 +160,41 @@ def table_html(table: pd.DataFrame, caption: str) -> str:
             numeric = isinstance(value, (int, float, np.integer, np.floating, bool, np.bool_))
             css = "" if numeric else " class='text'"
             cells.append(f"<td{css}>{html.escape(text)}</td>")
-        rows.append("<tr>" + "".join(cells) + "</tr>")
+        failed = any(str(value) == FAIL for value in record)
+        rows.append(("<tr class='fail'>" if failed else "<tr>") + "".join(cells) + "</tr>")
     body = (
         f"<table><caption>{caption}</caption><thead><tr>{head}</tr></thead>"
         f"<tbody>{''.join(rows)}</tbody></table>"
     )
     return body
+
+
+def table_file(name: str) -> str:
+    """The CSV file of a long table, relative to the report's folder."""
+    slug = re.sub(r"[^a-z0-9]+", "_", name.lower()).strip("_")[:60]
+    return f"{TABLES_FOLDER}/{slug}.csv"
+
+
+def long_tables(sections: list[Section]) -> list[tuple[str, pd.DataFrame]]:
+    """The tables left out of the print, (name, table), in report order."""
+    return [
+        (name, table)
+        for section in sections
+        for name, table in section.tables
+        if not section.printed(name, table)
+    ]
+
+
+def write_tables(sections: list[Section], folder: str | Path) -> list[Path]:
+    """Write every long table (:func:`long_tables`) to its CSV (:func:`table_file`) under the
+    report's folder; returns the paths written."""
+    written = []
+    for name, table in long_tables(sections):
+        path = Path(folder) / table_file(name)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        table.to_csv(path, index=False)
+        written.append(path)
+    return written
 
 
 def _anchor(label: str) -> str:
@@ -170,46 +230,82 @@ def html_document(sections: list[Section], title: str) -> str:
     for k, (label, section) in enumerate(zip(labels, ordered, strict=True)):
         # a section with a wide table is laid out on landscape pages as a whole, so that its
         # heading and text stay with its tables
-        wide = any(t.shape[1] > PORTRAIT_COLUMNS for _, t in section.tables)
+        wide = any(
+            t.shape[1] > PORTRAIT_COLUMNS and section.printed(n, t) for n, t in section.tables
+        )
         css = "wide" if wide else "portrait"
+        # a portrait section of text and short tables runs on after the one before it
+        if not wide and not section.figures and not section.animations:
+            css += " flow"
         parts.append(f"<section class='{css}'>")
         parts.append(
             f"<h2 id='{_anchor(section.title)}'>{html.escape(label)} "
             f"{html.escape(section.title)}</h2>"
         )
+        if section.findings:
+            parts.append("<ul class='findings'>")
+            parts += [f"<li>{html.escape(item)}</li>" for item in section.findings]
+            parts.append("</ul>")
         for paragraph in section.paragraphs:
             if not paragraph.startswith(MISSING):
                 parts.append(f"<p>{html.escape(paragraph)}</p>")
-        for name, table in section.tables:
-            for group in column_groups(table):
-                table_number += 1
-                caption = f"Table {table_number}. {html.escape(name)}"
-                parts.append(table_html(group, caption))
+        tables, table_number = _tables_html(section, table_number)
+        figures, figure_number = _figures_html(section, figure_number)
         if k == 0 and missing:
-            parts.append("<h3>What is missing</h3><ul class='missing'>")
-            parts += [f"<li>{html.escape(item)}</li>" for item in missing]
-            parts.append("</ul>")
-        for png, caption in section.figures:
-            figure_number += 1
-            data = base64.b64encode(Path(png).read_bytes()).decode("ascii")
-            parts.append(
-                f"<figure id='figure-{figure_number}'><img src='data:image/png;base64,{data}' "
-                f"alt='Figure {figure_number}'><figcaption><b>Figure {figure_number}.</b> "
-                f"{html.escape(caption)}</figcaption></figure>"
-            )
-        for gif, caption in section.animations:
-            figure_number += 1
-            data = base64.b64encode(Path(gif).read_bytes()).decode("ascii")
-            link = html.escape(f"figures/{Path(gif).name}")
-            parts.append(
-                f"<figure id='figure-{figure_number}'><img src='data:image/gif;base64,{data}' "
-                f"alt='Figure {figure_number}'><figcaption><b>Figure {figure_number}.</b> "
-                f"{html.escape(caption)} Animation: <a href='{link}'>{link}</a> (the PDF "
-                "shows its first frame).</figcaption></figure>"
-            )
+            tables.append("<h3>What is missing</h3><ul class='missing'>")
+            tables += [f"<li>{html.escape(item)}</li>" for item in missing]
+            tables.append("</ul>")
+        parts += figures + tables if section.figures_first else tables + figures
         parts.append("</section>")
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+def _tables_html(section: Section, number: int) -> tuple[list[str], int]:
+    """The section's tables, numbered from ``number + 1``: printed ones split into column
+    groups, long ones folded (HTML) with their one-line CSV reference (print)."""
+    parts = []
+    for name, table in section.tables:
+        if not section.printed(name, table):
+            number += 1
+            title = f"Table {number}. {html.escape(name)}"
+            where = html.escape(f"reports/{table_file(name)}")
+            link = f"<a href='{html.escape(table_file(name))}'>{where}</a>"
+            size = f"{len(table)} rows, {table.shape[1]} columns"
+            parts.append(
+                f"<details class='long'><summary>{title} ({size}; CSV: {link})</summary>"
+                f"<div class='scroll'>{table_html(table, title)}</div></details>"
+                f"<p class='long-ref'>{title}: {size}, in the HTML report and in {where}.</p>"
+            )
+            continue
+        for group in column_groups(table):
+            number += 1
+            parts.append(table_html(group, f"Table {number}. {html.escape(name)}"))
+    return parts, number
+
+
+def _figures_html(section: Section, number: int) -> tuple[list[str], int]:
+    """The section's figures and animations, embedded and numbered from ``number + 1``."""
+    parts = []
+    for png, caption in section.figures:
+        number += 1
+        data = base64.b64encode(Path(png).read_bytes()).decode("ascii")
+        parts.append(
+            f"<figure id='figure-{number}'><img src='data:image/png;base64,{data}' "
+            f"alt='Figure {number}'><figcaption><b>Figure {number}.</b> "
+            f"{html.escape(caption)}</figcaption></figure>"
+        )
+    for gif, caption in section.animations:
+        number += 1
+        data = base64.b64encode(Path(gif).read_bytes()).decode("ascii")
+        link = html.escape(f"figures/{Path(gif).name}")
+        parts.append(
+            f"<figure id='figure-{number}'><img src='data:image/gif;base64,{data}' "
+            f"alt='Figure {number}'><figcaption><b>Figure {number}.</b> "
+            f"{html.escape(caption)} Animation: <a href='{link}'>{link}</a> (the PDF "
+            "shows its first frame).</figcaption></figure>"
+        )
+    return parts, number
 
 
 def write_html(sections: list[Section], title: str, path: str | Path) -> str:

@@ -17,7 +17,13 @@ import numpy as np
 import pandas as pd
 
 from solver.simulation import PARTICLES_PER_THREAD
-from study.render import Section, write_html, write_pdf  # noqa: F401 (the report's API)
+from study import headline
+from study.render import (  # noqa: F401 (the report's API)
+    Section,
+    write_html,
+    write_pdf,
+    write_tables,
+)
 
 PACKAGES = [
     "numpy",
@@ -190,8 +196,9 @@ def ensemble_view(ensemble: pd.DataFrame, cases: list[str], statistics: tuple) -
         key = (r.case, r.method, float(r.l0_mm))
         text = f"{r.median:.4g}"
         if r.completed > 1:
-            text += f" [{r.p10:.3g}, {r.p90:.3g}] +- {r.spread:.2g}"
-        text += f" (n={r.completed})"
+            text += f" [{r.p10:.3g}, {r.p90:.3g}] +- {r.spread:.2g} (n={r.completed})"
+        else:
+            text += " (one realization)"
         rows.setdefault(key, {})[r.statistic] = text
     table = pd.DataFrame(
         [{"case": c, "method": m, "l0_mm": h, **v} for (c, m, h), v in sorted(rows.items())]
@@ -220,6 +227,8 @@ def measured_score_view(ensemble: pd.DataFrame) -> pd.DataFrame:
     rows = {}
     for r in sub.itertuples():
         name = r.statistic.removeprefix("measured_")
+        wet = "wet_" if name.startswith("wet_") else ""
+        name = name.removeprefix("wet_")
         quantity = "impulse" if name.startswith("impulse_error") else "rms"
         suffix = name.removeprefix("impulse_error").removeprefix("rms_pressure")
         mps = "_mps" if suffix.endswith("_mps") else ""
@@ -228,18 +237,22 @@ def measured_score_view(ensemble: pd.DataFrame) -> pd.DataFrame:
         key = (r.case, float(r.l0_mm), label, wall or "P1")
         row = rows.setdefault(key, {"members": int(r.completed)})
         if quantity == "impulse":
-            row["impulse_error"] = f"{r.median:+.1%}"
+            row[f"{wet}impulse_error"] = f"{r.median:+.1%}"
         else:
-            row["rms_pa"] = f"{r.median:.0f}"
+            row[f"{wet}rms_pa"] = f"{r.median:.0f}"
         if r.completed > 1 and np.isfinite(r.spread):
             unit = f"{r.spread:.1%}" if quantity == "impulse" else f"{r.spread:.0f} Pa"
-            row[f"{quantity}_spread"] = unit
-    return pd.DataFrame(
+            row[f"{wet}{quantity}_spread"] = unit
+    table = pd.DataFrame(
         [
             {"case": c, "l0_mm": h, "pressure": p, "wall": w, **v}
             for (c, h, p, w), v in sorted(rows.items())
         ]
     )
+    order = ["case", "l0_mm", "pressure", "wall", "members", "impulse_error", "rms_pa"]
+    order += ["wet_impulse_error", "wet_rms_pa", "impulse_spread", "rms_spread"]
+    order += ["wet_impulse_spread", "wet_rms_spread"]
+    return table[[c for c in order if c in table]] if len(table) else table
 
 
 def published_scores() -> pd.DataFrame:
@@ -276,7 +289,12 @@ HEADLINE = {
         "measured_impulse_error_left",
         "measured P1 trace (Hu et al. 2004), impulse",
     ),
-    "rolling": ("impact1_pressure", "impact 1 peak at S1, 20 kHz (Pa)", None, "blind"),
+    "rolling": (
+        "impact1_pressure",
+        "impact 1 peak at S1, 20 kHz (Pa)",
+        None,
+        "102 measured repetitions (SPHERIC 10)",
+    ),
 }
 
 
@@ -296,13 +314,19 @@ def _with_spread(row) -> str:
     text = f"{row['median']:.4g}"
     if int(row["completed"]) > 1 and np.isfinite(row["spread"]):
         text += f" +- {row['spread']:.3g} (median +- spread, {int(row['completed'])} members)"
+    elif int(row["completed"]) == 1:
+        text += " (one realization)"
     return text
 
 
-def verdict_table(runs: pd.DataFrame, ensemble: pd.DataFrame, cases: dict) -> pd.DataFrame:
+def verdict_table(
+    runs: pd.DataFrame, ensemble: pd.DataFrame, cases: dict, comparison=None
+) -> pd.DataFrame:
     """The headline: per case and method at its finest spacing, the key statistic of the
     case kind (:data:`HEADLINE`) as ensemble median +- spread, its error against the
-    measurement or theory where the project has one, and the wall time of the run (the job's,
+    measurement or theory where the project has one (for a rolling case the ratio of the
+    simulated to the measured median peak, ``comparison`` of
+    :func:`study.headline.rolling_comparison`), and the wall time of the run (the job's,
     member 0)."""
     rows = []
     for case, spec in cases.items():
@@ -310,7 +334,14 @@ def verdict_table(runs: pd.DataFrame, ensemble: pd.DataFrame, cases: dict) -> pd
         finest = min(spec["spacings_mm"])
         for method in sorted(set(runs.loc[runs["case"] == case, "method"])):
             row = _ensemble_row(ensemble, case, method, finest, statistic)
-            error = "no reference (blind case)" if reference_name == "blind" else "no reference"
+            error = "no reference"
+            if spec["kind"] == "rolling" and comparison is not None and len(comparison):
+                mine = comparison[
+                    (comparison["method"] == method) & (comparison["l0_mm"] == float(finest))
+                ].sort_values("impact")
+                if len(mine):
+                    ratios = " / ".join(f"{v:.2f}" for v in mine["median_ratio"])
+                    error = f"median peak / measured median, impacts 1-4: {ratios}"
             if error_statistic is not None:
                 error_row = _ensemble_row(ensemble, case, method, finest, error_statistic)
                 if error_row is not None and np.isfinite(error_row["median"]):
@@ -357,6 +388,37 @@ def _scene_periods(spec: dict) -> tuple[float, float] | None:
     return scene["time"]["end"] / scene["motion"]["period"], float(ramp)
 
 
+#: the figures the headline shows, (stem, caption of the variant): the measured trace, the
+#: dam-break pressure and the rolling-tank impacts against the measured repetitions
+KEY_FIGURES = (
+    (
+        "fig6_sloshing_T1.3_pressure",
+        lambda variant: (
+            "Fig. 6 style: P1 at T = 1.3 s on both end walls against the measured "
+            f"trace of Hu, Kashiwagi & Kishev (2004) (case {variant.get('measured_case')}, finest "
+            "spacing, member 0, one realization): the phase average over periods 13-18, aligned "
+            "and clipped at 2500 Pa as scored, and periods 16-18."
+        ),
+    ),
+    (
+        "fig3_dambreak_pressure",
+        lambda variant: (
+            "Fig. 3 style: dam-break P1 pressure history at the finest spacing, "
+            "every method (the members drawn where the case has them)."
+        ),
+    ),
+    (
+        "spheric10_impacts",
+        lambda variant: (
+            "SPHERIC test 10, lateral impact: S1 as a 20 kHz sensor records it "
+            "(member 0, finest spacing, every method; triangles: the first four impacts), and the "
+            "first four impact peaks of the simulated members beside the 102 measured repetitions "
+            "(boxes: quartiles, whiskers 5-95 %), and the impulses of the members."
+        ),
+    ),
+)
+
+
 def build_sections(
     tables: dict[str, pd.DataFrame],
     figures: dict[str, str],
@@ -375,16 +437,27 @@ def build_sections(
 
     runs = tables["runs"]
     cases = variant["cases"]
-    summary = Section("Headline")
+    summary = Section("Headline", figures_first=True)
+    summary.findings += headline.findings(tables, variant)
     summary.paragraphs.append(
         f"Study variant '{study_name}': {variant['description'].strip()} Methods: "
         f"{', '.join(variant['methods'])}; {len(runs)} solver runs "
-        f"({variant['threads']} numba thread(s) each). Per case and method at the finest "
-        "spacing: the key load statistic (ensemble median +- spread where the case has "
-        "members), its error against the measurement or theory the project has for it, and "
-        "the run's wall time. The runs are listed in the appendix."
+        f"({variant['threads']} numba thread(s) each). Every number above is read from the "
+        "study's tables; 'one realization' marks a statistic of a single run, which for a "
+        "chaotic impact is one draw of a distribution. The checks below hold each statistic "
+        "that has a tolerance against it (a FAIL row is marked); the verdict table gives per "
+        "case and method at the finest spacing the key load statistic, its error against the "
+        "measurement or theory the project has for it, and the run's wall time."
     )
-    summary.tables.append(("Verdict per case", verdict_table(runs, tables["ensemble"], cases)))
+    checks = "Checks with a tolerance, finest spacing (FAIL rows marked)"
+    verdicts = "Verdict per case"
+    summary.tables.append((checks, headline.checks_table(tables, variant, bench)))
+    comparison = headline.rolling_comparison(tables, variant)
+    summary.tables.append((verdicts, verdict_table(runs, tables["ensemble"], cases, comparison)))
+    summary.summary_tables |= {checks, verdicts}
+    for stem, caption in KEY_FIGURES:
+        if stem in figures:
+            summary.figures.append((figures[stem], caption(variant)))
     sloshing = [name for name, spec in cases.items() if spec["kind"] == "sloshing"]
     absent = [
         name for name in sloshing if find_measured_series(_scene_name(cases[name]), "P1") is None
@@ -423,16 +496,18 @@ def build_sections(
             "method's. Measurements and the candidates tried: docs/stabilised.md."
         )
     bad = runs[~runs["stable"].astype(bool)]
-    for method, group in bad.groupby("method"):
+    if len(bad):
         lines = "; ".join(
-            f"{r.case} l0={r.l0_mm:g} mm at t={r.failure_time_s:.4g} s ({r.failure_reason})"
-            for r in group.itertuples()
+            f"{r.method} {r.case} l0={r.l0_mm:g} mm at t={r.failure_time_s:.4g} s "
+            f"({r.failure_reason})"
+            for r in bad.itertuples()
         )
         summary.paragraphs.append(
-            f"{len(group)} of {int((runs['method'] == method).sum())} '{method}' runs went "
-            f"unstable (they are kept as data, stopped by the solver's guards): {lines}."
+            f"{len(bad)} of {len(runs)} runs went unstable (kept as data, stopped by the "
+            f"solver's guards; the stability section says which tests are there to stop): "
+            f"{lines}."
         )
-    if not len(bad):
+    else:
         summary.paragraphs.append("Every run completed.")
 
     perf = Section("Performance")
@@ -478,14 +553,13 @@ def build_sections(
             "Moyce times, and the surge front Z(T) and residual column H(tau) of every run against "
             "Martin & Moyce (1952), Tables 2 and 6.",
         ),
-        (
-            "fig3_dambreak_pressure",
-            "Fig. 3 style: P1 pressure history at the finest spacing, "
-            "original MPS against the present (sub-flow) method.",
-        ),
     ):
         if stem in figures:
             dam.figures.append((figures[stem], caption))
+    if "fig3_dambreak_pressure" in figures:
+        dam.paragraphs.append(
+            "The P1 pressure history of the dam break (Fig. 3 style) is in the headline."
+        )
     impact_cols = [c for c in runs.columns if c.startswith("metric.")]
     dam_runs = runs[runs["kind"].isin(["dambreak", "lobovsky"]) & runs["case"].isin(cases)]
     if len(dam_runs):
@@ -514,13 +588,6 @@ def build_sections(
             "fig5_sloshing_T1.3_snapshots",
             "Fig. 5 style: particles over one period after the "
             "ramp at T = 1.3 s, coloured by pressure (finest spacing).",
-        ),
-        (
-            "fig6_sloshing_T1.3_pressure",
-            "Fig. 6 style: P1 at T = 1.3 s on both end walls against the measured trace "
-            f"(case {variant.get('measured_case', 'sloshing_T1.3')}, finest spacing, member "
-            "0): the phase average over periods 13-18, aligned and clipped as scored, and "
-            "periods 16-18.",
         ),
         (
             "fig7_sloshing_T1.7_pressure",
@@ -604,7 +671,7 @@ def build_sections(
         )
         peak_appendix.tables.append(("Peaks per period (all sloshing runs and members)", peaks))
 
-    roll = rolling_section(runs, tables.get("impacts"), figures, cases)
+    roll = rolling_section(runs, tables.get("impacts"), figures, cases, comparison)
 
     conv = Section("Convergence")
     conv.paragraphs.append(
@@ -622,17 +689,32 @@ def build_sections(
         conv.figures.append(
             (
                 figures["convergence"],
-                "Ensemble medians of the load statistics against spacing; error bars: the "
-                "ensemble spread.",
+                "Ensemble medians of the load statistics against spacing where a case has two "
+                "spacings or more (error bars: the ensemble spread), a strip of the members "
+                "where it has one; hollow: one realization, a single draw of a chaotic "
+                "statistic.",
             )
         )
     if "work_precision" in figures:
+        from study.metrics import work_precision_left_out
+
+        left_out = work_precision_left_out(tables["work_precision"])
+        note = (
+            " Not drawn (no positive error): "
+            + "; ".join(f"{case}: {reason}" for case, reason in left_out)
+            + ". Their member values are in the convergence figure's strips."
+            if left_out
+            else ""
+        )
         conv.figures.append(
             (
                 figures["work_precision"],
-                "Error against run time (job wall time from the "
-                "benchmark TSV), one point per method and spacing; the error definition is in each"
-                " panel's title.",
+                "Error against run time (job wall time from the benchmark TSV), one point per "
+                "method and spacing; the error definition is in each panel's title: a "
+                "self-convergence difference against the finest spacing where the statistic "
+                "has no observed order, the error against the Richardson estimate where it has "
+                "one, the error against measurement or theory where the project has one. "
+                "Hollow: one realization." + note,
             )
         )
     conv.tables.append(("Error against run time", tables["work_precision"]))
@@ -677,9 +759,11 @@ def build_sections(
     rolling = [n for n, spec in cases.items() if spec["kind"] == "rolling"]
     if rolling:
         summary.paragraphs.append(
-            f"MISSING: the measured impact statistics of {', '.join(rolling)} (SPHERIC test 10,"
-            " about 100 repetitions) are not in this project: that case is blind, and no error "
-            "against measurement is computed for it."
+            f"MISSING: in {', '.join(rolling)} (SPHERIC test 10) the physics that shapes the "
+            "measured impact peaks: the entrapped air (a single-phase model) and the sensor's "
+            "face (its diameter is not stated; the simulated S1 is a point probe read as 50 us "
+            "bin means). The peaks are compared with the 102 measured repetitions, the "
+            "impulses with nothing (none was measured)."
         )
     sections = [summary, dam, slosh, *([roll] if roll else []), conv, stab, reg, perf]
     return [*sections, appendix, *([peak_appendix] if len(peaks) else []), prov]
@@ -713,12 +797,14 @@ def impact_view(impacts: pd.DataFrame) -> pd.DataFrame:
     return out.sort_values(["case", "method", "l0_mm", "impact"], ascending=[1, 1, 0, 1])
 
 
-def rolling_section(runs, impacts, figures, cases) -> Section | None:
-    """The rolling-tank section (SPHERIC test 10), None when the study has no such case."""
+def rolling_section(runs, impacts, figures, cases, comparison=None) -> Section | None:
+    """The rolling-tank section (SPHERIC test 10), None when the study has no such case;
+    ``comparison`` the simulated peaks against the measured repetitions
+    (:func:`study.headline.rolling_comparison`)."""
     names = [n for n, spec in cases.items() if spec["kind"] == "rolling"]
     if not names:
         return None
-    section = Section("Rolling tank: SPHERIC test 10, lateral impact (blind)")
+    section = Section("Rolling tank: SPHERIC test 10, lateral impact")
     section.paragraphs.append(
         "Souto-Iglesias & Botia-Vera (2011), SPHERIC benchmark test 10: a 900 x 508 mm tank "
         "(2D here; breadth 62 mm) with 93 mm of water at 19 C rolls about the centre of its "
@@ -741,19 +827,28 @@ def rolling_section(runs, impacts, figures, cases) -> Section | None:
         "repetitions."
     )
     section.paragraphs.append(
-        "The benchmark's measured data (the four peaks over the repetitions and a reference "
-        "record) are not included in this project: the case is blind. The lateral impact "
-        "entraps air (the benchmark document warns of it), which this single-phase model "
-        "leaves out, so the computed peaks are those of an impact without an air cushion."
+        "Measured (data/experiments/spheric10_lateral_water/): the peaks of the first four "
+        "impacts at sensor 1 in 102 repetitions of the experiment (Souto-Iglesias, Botia-Vera "
+        "& Bulian 2011), which the headline figure draws as boxes beside the simulated "
+        "members; the table below sets the simulated medians against them (ratio of medians, "
+        "and the fraction of the repetitions below the simulated median). No measured "
+        "impulse exists. What the comparison leaves out: the lateral impact entraps air (the "
+        "benchmark document warns of it), which this single-phase model leaves out, so the "
+        "computed peaks are those of an impact without an air cushion; the sensor's diameter "
+        "is not stated, and the simulated S1 is a point probe; and the peak grows as the "
+        "spacing shrinks (docs/rolling.md), where the impulse is steadier. Impacts are "
+        "numbered in the order they occur at S1: where a run has an extra impact, its impact k "
+        "is another wave than the measured impact k; the figure notes where a simulated impact "
+        "peaks more than a quarter roll period from the reference record's."
     )
+    if comparison is not None and len(comparison):
+        section.tables.append(
+            ("Impact peaks at S1 against the 102 measured repetitions", comparison)
+        )
     if "spheric10_impacts" in figures:
-        section.figures.append(
-            (
-                figures["spheric10_impacts"],
-                "S1 as a 20 kHz sensor records it (member 0, finest spacing, every method; "
-                "triangles: the first four impacts) and the ensemble mean of each impact's "
-                "peak and impulse against the spacing (error bars: standard deviation).",
-            )
+        section.paragraphs.append(
+            "The S1 records and the impacts against the measured repetitions: the headline's "
+            "figure."
         )
     view = impact_view(impacts)
     if len(view):
