@@ -93,3 +93,25 @@ def test_relative_names_are_read_inside_the_folder_of_their_item():
         "solver/pressure/linsolve/base.py",
         "solver/pressure/linsolve/cg.py",
     ]
+
+
+def _first_code_block(text: str) -> list[str]:
+    """The commands of the README's first fenced code block (comments stripped)."""
+    block = re.search(r"```[a-z]*\n(.*?)```", text, flags=re.S).group(1)
+    return [line.split("#", 1)[0].strip() for line in block.splitlines() if line.strip()]
+
+
+def test_the_first_code_block_sets_up_runs_the_study_and_tests():
+    commands = _first_code_block(README.read_text(encoding="utf-8"))
+    assert commands == ["pip install -r environment.txt && snakemake -j2", "pytest"], commands
+    block = re.search(r"```[a-z]*\n(.*?)```", README.read_text(encoding="utf-8"), re.S).group(1)
+    # the study's measured wall time on the 2-core machine stands beside its command
+    assert re.search(r"snakemake -j2\s+#.*\d+ min", block), block
+
+
+def test_ci_runs_the_readme_commands_in_a_fresh_venv():
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    lines = [line.strip() for line in ci.splitlines() if not line.lstrip().startswith("#")]
+    venv = lines.index("python3 -m venv .venv")
+    activate = lines.index("source .venv/bin/activate")
+    assert venv < activate < lines.index("pip install -r environment.txt") < lines.index("pytest")

@@ -101,6 +101,8 @@ def test_a_failing_check_row_is_marked_and_the_findings_lead(tmp_path):
 
 def test_a_finding_is_a_sentence_with_numbers():
     assert all(report_check.is_sentence_with_numbers(f) for f in FINDINGS)
+    assert report_check.carries_score(FINDINGS[0])
+    assert not any(report_check.carries_score(f) for f in FINDINGS[1:])
     assert not report_check.is_sentence_with_numbers("Verdict per case")
     assert not report_check.is_sentence_with_numbers("The stabilised method is the best one.")
 
@@ -132,6 +134,23 @@ def test_a_headline_without_sentences_fails(tmp_path):
     problems, _ = report_check.check_report(html_path, pdf_path)
     assert "the headline has 1 findings, fewer than 3" in problems
     assert any(p.startswith("a finding is not a sentence") for p in problems)
+
+
+@pytest.mark.skipif(not POPPLER, reason="pdfinfo / pdftotext absent: apt install poppler-utils")
+def test_a_scored_report_must_state_its_scores(tmp_path):
+    sections = _sections(tmp_path, findings=FINDINGS[1:] + [FINDINGS[1]])
+    sections[1].tables.append(
+        (report_check.SCORES_TABLE + " (ensemble medians)", sections[0].tables[0][1])
+    )
+    html_path, pdf_path, _ = _write(tmp_path, sections)
+    problems, _ = report_check.check_report(html_path, pdf_path)
+    assert any("no finding states the scores" in p for p in problems), problems
+    sections = _sections(tmp_path)
+    sections[1].tables.append(
+        (report_check.SCORES_TABLE + " (ensemble medians)", sections[0].tables[0][1])
+    )
+    html_path, pdf_path, _ = _write(tmp_path, sections)
+    assert report_check.check_report(html_path, pdf_path)[0] == []
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium absent: apt install chromium")

@@ -80,6 +80,20 @@ def is_sentence_with_numbers(text: str) -> bool:
     )
 
 
+#: the caption of the report's table of scores against the measured trace (study.report)
+SCORES_TABLE = "Scores against the measured trace"
+
+
+def carries_score(text: str) -> bool:
+    """Whether a finding states a score on the measured trace: the word 'measured', an
+    impulse error in per cent and an RMS difference in Pa."""
+    return bool(
+        "measured" in text
+        and re.search(r"[-+]\d+(\.\d+)? ?%", text)
+        and re.search(r"\d+ Pa\b", text)
+    )
+
+
 def figure_problems(document: str, folder: Path) -> list[str]:
     """Every embedded image decodes, every 'Figure N' the text names exists, every file the
     report links (an animation, a table's CSV) exists beside the report."""
@@ -154,7 +168,8 @@ def check_report(
 ) -> tuple[list[str], list[str]]:
     """(problems, notes) of the report pair: the page count against ``max_pages``, the
     headline's findings (at least :data:`MIN_FINDINGS` sentences with numbers, each also in
-    the PDF's text), the figures and linked files, and the Chromium layout."""
+    the PDF's text, one stating the scores where the report scores the measured trace), the
+    figures and linked files, and the Chromium layout."""
     html_path, pdf_path = Path(html_path), Path(pdf_path)
     document = html_path.read_text(encoding="utf-8")
     problems, notes = [], []
@@ -165,6 +180,11 @@ def check_report(
     for item in found:
         if not is_sentence_with_numbers(item):
             problems.append(f"a finding is not a sentence with numbers: {item[:80]!r}")
+    if SCORES_TABLE in document and not any(carries_score(item) for item in found):
+        problems.append(
+            "the report scores the measured trace, but no finding states the scores "
+            "(an impulse error in per cent and an RMS in Pa)"
+        )
     problems += figure_problems(document, html_path.parent)
     notes.append(f"figures: {len(re.findall(r'<figure id=', document))}")
     pages = pdf_pages(pdf_path)
