@@ -15,8 +15,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 MAX_BYTES = 6000
-#: folders the README names that only runs create (ignored by git)
-GENERATED = {"results/"}
+#: folders and files the README names that only runs create (ignored by git)
+GENERATED = {"results/", "reports/study.pdf", "reports/study.html", "reports/data/"}
 SUFFIXES = (".py", ".yaml", ".yml", ".md", ".smk", ".toml", ".txt", ".csv")
 
 
