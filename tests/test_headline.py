@@ -164,3 +164,17 @@ def test_value_text_names_one_realization():
     assert headline.Value(365.0, math.nan, 1).text("{:.0f}", "Pa s") == "365 Pa s (one realization)"
     assert headline.Value(1018.0, 40.0, 4).text("{:.0f}", "Pa s") == "1018 +- 40 Pa s (4 members)"
     assert headline.Value(np.nan, np.nan, 0).text() == "not computed"
+
+
+def test_peak_factors_are_geometric_means_of_the_ratio_or_its_inverse():
+    comparison = pd.DataFrame(
+        {
+            "method": ["a", "a", "b", "b", "a"],
+            "l0_mm": [10.0, 10.0, 10.0, 10.0, 20.0],
+            "impact": [1, 2, 1, 2, 1],
+            "median_ratio": [2.0, 0.5, 1.0, 4.0, 100.0],
+        }
+    )
+    factors = headline.peak_factors(comparison)  # the coarser spacing left out
+    assert factors["a"] == pytest.approx(2.0) and factors["b"] == pytest.approx(2.0)
+    assert headline.peak_factors(pd.DataFrame()).empty

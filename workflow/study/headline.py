@@ -392,7 +392,7 @@ def _measured_sentences(tables, variant) -> list[str]:
         f"periods 13-18, case {case}, l0 = {l0:g} mm, {realization}), impulse error / RMS "
         "difference: " + "; ".join(parts) + "."
     ]
-    measured = experiments.find_measured_series(_scene_name(spec), "P1")
+    measured = experiments.find_measured_series(scene_name(spec), "P1")
     offset = getattr(scoring, "dry_phase_offset", None)
     if measured is not None and offset is not None:
         _, bins = scoring.measured_on_bins(measured.abscissa, measured.pressure)
@@ -407,15 +407,37 @@ def _measured_sentences(tables, variant) -> list[str]:
         )
     best = favoured(scores)
     if best is not None:
-        sentences.append(
-            f"The measurements favour {METHOD_NAME[best[0]]} for loads: {best[1]}. This is "
-            "one measured case at one fill and period; the rolling-tank impacts below are the "
-            "second."
-        )
+        sentence = f"The measurements favour {METHOD_NAME[best[0]]} for loads: {best[1]}."
+        factors = peak_factors(rolling_comparison(tables, variant))
+        if len(factors):
+            closest = str(factors.idxmin())
+            others = ", ".join(f"{factors[m]:.2f} for {m}" for m in factors.index if m != closest)
+            agree = "agree" if closest == best[0] else "disagree"
+            sentence += (
+                f" The SPHERIC 10 impact peaks {agree}: there {closest}'s median peaks are the "
+                f"closest to the measured medians, within a factor {factors[closest]:.2f} "
+                f"(geometric mean over impacts 1-4 of max(ratio, 1 / ratio), against {others})."
+            )
+        else:
+            sentence += " This is one measured case at one fill and period."
+        sentences.append(sentence)
     return sentences
 
 
-def _scene_name(spec: dict) -> str:
+def peak_factors(comparison: pd.DataFrame) -> pd.Series:
+    """Per method, how far its median impact peaks lie from the measured medians at the finest
+    spacing of a :func:`rolling_comparison`: the geometric mean over the impacts of
+    max(r, 1 / r), r the ratio of the medians (1: equal); empty without a comparison."""
+    if comparison is None or not len(comparison):
+        return pd.Series(dtype=float)
+    finest = comparison[comparison["l0_mm"] == comparison["l0_mm"].min()]
+    finest = finest[np.isfinite(finest["median_ratio"]) & (finest["median_ratio"] > 0)]
+    log_ratio = np.abs(np.log(finest["median_ratio"].astype(float)))
+    return np.exp(log_ratio.groupby(finest["method"]).mean())
+
+
+def scene_name(spec: dict) -> str:
+    """The name of a case's scene (the measured series are filed by it)."""
     from solver.scene import load_scene
 
     return load_scene(spec["scene"])["name"]
@@ -532,7 +554,7 @@ def _unmeasured_sentence(variant) -> list[str]:
     blind = [
         name
         for name, spec in _cases(variant, "sloshing")
-        if find_measured_series(_scene_name(spec), "P1") is None
+        if find_measured_series(scene_name(spec), "P1") is None
     ]
     blind += [name for name, _ in _cases(variant, "lobovsky")]
     dam = [name for name, _ in _cases(variant, "dambreak")]

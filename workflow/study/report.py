@@ -370,13 +370,6 @@ def verdict_table(
     return pd.DataFrame(rows)
 
 
-def _scene_name(spec: dict) -> str:
-    """The name of a case's scene (the measured series are filed by it)."""
-    from solver.scene import load_scene
-
-    return load_scene(spec["scene"])["name"]
-
-
 def _scene_periods(spec: dict) -> tuple[float, float] | None:
     """(forcing periods of the scene file, ramp periods of the case) of a sloshing case."""
     from solver.scene import load_scene
@@ -460,7 +453,9 @@ def build_sections(
             summary.figures.append((figures[stem], caption(variant)))
     sloshing = [name for name, spec in cases.items() if spec["kind"] == "sloshing"]
     absent = [
-        name for name in sloshing if find_measured_series(_scene_name(cases[name]), "P1") is None
+        name
+        for name in sloshing
+        if find_measured_series(headline.scene_name(cases[name]), "P1") is None
     ]
     if absent:
         summary.paragraphs.append(
