@@ -10,6 +10,7 @@ import numba
 import numpy as np
 import xarray as xr
 
+from solver import probes
 from solver.config import resolve
 from solver.version import __version__
 
@@ -19,6 +20,10 @@ TIMERS = ("neighbours", "explicit", "pressure_assembly", "pressure_solve", "subf
 #: (:attr:`solver.methods.base.Method.variables`)
 VARIABLES = {
     "pressure": ("Pa", "wall pressure at the probe (the method's pressure)"),
+    "sensor_pressure": (
+        "Pa",
+        "wall pressure averaged over the sensor face (the method's pressure; outputs.sensor_faces)",
+    ),
     "water_level": ("m", "free-surface height above the floor at the gauge"),
     "surge_front": ("m", "dam-break surge front position from the back wall"),
     "dt": ("s", "time step of the last step before the sample"),
@@ -114,6 +119,12 @@ class Recorder:
         self.snapshot_variables = {**SNAPSHOT_VARIABLES, **method.snapshot_variables}
         # one series per pressure field of the method, the method's own first
         self.probe_series = {f.probe_variable: np.full((ns, npr), np.nan) for f in self.fields}
+        self._sensors(config)
+        self.sensor_series = (
+            {f.sensor_variable: np.full((ns, len(self.sensor_names)), np.nan) for f in self.fields}
+            if self.sensor_names
+            else None
+        )
         self.water_level = np.full((ns, ng), np.nan)
         self.surge_front = np.full(ns, np.nan) if config.outputs.surge_front else None
         self.wall_x = np.array([0.0, config.tank.length]) if config.outputs.wall_forces else None
@@ -151,10 +162,35 @@ class Recorder:
         self.attrs = {}
         self.motion = None
 
+    def _sensors(self, config):
+        """The sensor faces of ``outputs.sensor_faces``, in the order of the probes: centre,
+        unit tangent of the wall (solver.probes.probe_walls), diameter and points of the mean
+        (solver.probes.face_points)."""
+        faces = config.outputs.sensor_faces or {}
+        tank, l0 = config.tank, config.resolution.l0
+        self.sensor_names = [name for name in config.probes if name in faces]
+        centre = [(config.probes[n].x, config.probes[n].y) for n in self.sensor_names]
+        along = [
+            probes.probe_walls(x, y, tank.length, tank.height, tank.roof)[0][1] for x, y in centre
+        ]
+        self.sensor_x = np.array([c[0] for c in centre], float)
+        self.sensor_y = np.array([c[1] for c in centre], float)
+        self.sensor_along = np.array(along, float).reshape(-1, 2)
+        self.sensor_diameter = np.array([faces[n] for n in self.sensor_names], float)
+        self.sensor_points = np.array(
+            [probes.face_points(d, l0) for d in self.sensor_diameter], np.int64
+        )
+
     def record_probes(self, k, values):
         """Probe pressures of sample ``k``: ``values[row]`` of the method's pressure field
         ``row`` (row 0 the method's own)."""
         for row, series in enumerate(self.probe_series.values()):
+            series[k] = values[row]
+
+    def record_sensors(self, k, values):
+        """Sensor-face pressures of sample ``k``: ``values[row]`` of the method's pressure
+        field ``row`` (row 0 the method's own)."""
+        for row, series in enumerate(self.sensor_series.values()):
             series[k] = values[row]
 
     def record_forces(self, k, values):
@@ -223,6 +259,24 @@ class Recorder:
         }
         for name, series in others:
             data[name] = (("time", "probe"), series[:k])
+        if self.sensor_series is not None:
+            coords["sensor"] = (
+                "sensor",
+                np.array(self.sensor_names, dtype=object),
+                {"long_name": "sensor (the probe at the centre of its face)"},
+            )
+            coords["sensor_diameter"] = (
+                "sensor",
+                self.sensor_diameter,
+                {"units": "m", "long_name": "diameter of the sensor face along the wall"},
+            )
+            coords["sensor_points"] = (
+                "sensor",
+                self.sensor_points,
+                {"units": "1", "long_name": "points of the trapezoid mean over the sensor face"},
+            )
+            for name, series in self.sensor_series.items():
+                data[name] = (("time", "sensor"), series[:k])
         if self.surge_front is not None:
             data["surge_front"] = ("time", self.surge_front[:k])
         if self.motion is not None and self.motion.kind != "none":

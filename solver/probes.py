@@ -38,6 +38,97 @@ def probe_pressure(position, kind, pressure, probe_x, probe_y, radius, out):
 
 
 @numba.njit(cache=True)
+def sensor_pressure(
+    position, kind, pressure, centre_x, centre_y, along_x, along_y, diameter, points, radius, out
+):
+    """Face-averaged wall pressure of each sensor: the mean of :func:`probe_pressure` over its face.
+
+    A flush-mounted pressure transducer reads the mean pressure over its sensing face, not the
+    pressure at a point (the sensors of SPHERIC benchmark test 10, Souto-Iglesias & Botia-Vera
+    2011, "Sloshing in a rolling rectangular tank: impact pressure", are such transducers on the
+    tank wall).  In 2D the face of sensor ``s`` is the segment of the wall through its centre
+    ``c = (centre_x[s], centre_y[s])`` along the wall's unit tangent ``e = (along_x[s],
+    along_y[s])``, of length ``D = diameter[s]``, centred on ``c``.  With ``K = points[s]`` points
+    ``q_k = c + (k - (K - 1) / 2) h e``, ``h = D / (K - 1)``, ``k = 0 .. K - 1``, the reading is
+    the trapezoid mean
+
+        ``p_face = (1 / (K - 1)) [p(q_0) / 2 + p(q_1) + ... + p(q_{K-2}) + p(q_{K-1}) / 2]``
+
+    of ``1 / D int_face p ds``, where ``p(q)`` is the point estimator of :func:`probe_pressure`
+    (weight ``(1 - r / R)^2`` over the fluid and wall particles within ``R = radius`` of ``q``),
+    evaluated in the same summation order, so each ``p(q_k)`` is bit for bit the probe value at
+    ``q_k``.  The recorder uses ``K = max(3, ceil(D / (l0 / 4)) + 1)`` (:func:`face_points`).
+    For a field linear along the face the mean is the point value at ``c`` (the points are
+    symmetric about it); the trapezoid's own error on a field with curvature ``p''`` along the
+    face is ``h^2 p'' / 12``.  One pass over the particles per sensor: each particle within R
+    of the face line adds to the points within R of it.  A dry point reads 0, as a dry probe.
+    """
+    for s in range(centre_x.shape[0]):
+        k_points = points[s]
+        h = diameter[s] / (k_points - 1)
+        half = 0.5 * (k_points - 1)
+        qx = np.empty(k_points)
+        qy = np.empty(k_points)
+        for k in range(k_points):
+            offset = (k - half) * h
+            qx[k] = centre_x[s] + offset * along_x[s]
+            qy[k] = centre_y[s] + offset * along_y[s]
+        num = np.zeros(k_points)
+        den = np.zeros(k_points)
+        for i in range(position.shape[0]):
+            if kind[i] == DUMMY:
+                continue
+            dx = position[i, 0] - centre_x[s]
+            dy = position[i, 1] - centre_y[s]
+            if abs(dy * along_x[s] - dx * along_y[s]) >= radius:
+                continue  # farther than R from the face line
+            a = dx * along_x[s] + dy * along_y[s]
+            # the points within R along the face, and one more each side against round-off
+            k0 = max(0.0, np.floor((a - radius) / h + half) - 1.0)
+            k1 = min(k_points - 1.0, np.ceil((a + radius) / h + half) + 1.0)
+            for k in range(int(k0), int(k1) + 1):
+                r = np.hypot(position[i, 0] - qx[k], position[i, 1] - qy[k])
+                if r < radius:
+                    w = (1.0 - r / radius) ** 2
+                    num[k] += w * pressure[i]
+                    den[k] += w
+        total = 0.0
+        for k in range(k_points):
+            value = num[k] / den[k] if den[k] > 0.0 else 0.0
+            total += 0.5 * value if k == 0 or k == k_points - 1 else value
+        out[s] = total / (k_points - 1)
+
+
+def face_points(diameter, l0):
+    """Points of the trapezoid mean over a sensor face of ``diameter`` (m) at spacing ``l0``:
+    ``K = max(3, ceil(D / (l0 / 4)) + 1)``, so the points are at most l0 / 4 apart (the point
+    estimator's kernel, 2.1 l0 wide, varies little over that) and the centre is one of three
+    on a face much smaller than l0."""
+    return max(3, int(np.ceil(diameter / (0.25 * l0) - 1e-9)) + 1)
+
+
+#: how far (m) a probe may be from a wall surface and still count as on it
+ON_WALL = 1e-9
+
+
+def probe_walls(x, y, length, height, roof):
+    """The tank walls the point ``(x, y)`` (tank frame) lies on, each as ``(name, (ex, ey))``
+    with ``e`` the unit tangent along the wall: ``left`` (x = 0) and ``right`` (x = length)
+    are vertical, ``floor`` (y = 0) and, with a roof, ``roof`` (y = height) horizontal.  A
+    corner lies on two walls; a point inside the tank on none."""
+    walls = []
+    if abs(x) <= ON_WALL:
+        walls.append(("left", (0.0, 1.0)))
+    if abs(x - length) <= ON_WALL:
+        walls.append(("right", (0.0, 1.0)))
+    if abs(y) <= ON_WALL:
+        walls.append(("floor", (1.0, 0.0)))
+    if roof and abs(y - height) <= ON_WALL:
+        walls.append(("roof", (1.0, 0.0)))
+    return walls
+
+
+@numba.njit(cache=True)
 def wall_forces(position, kind, pressure, wall_x, height, spacing, radius, out):
     """Horizontal force of the fluid on each end wall per unit breadth (N/m).
 
@@ -177,6 +268,15 @@ OUTPUTS_SCHEMA = mapping(
     "Optional outputs.",
     {
         "surge_front": boolean("Record the surge-front position.", False),
+        "sensor_faces": named_mapping(
+            "Face-averaged sensors: probe name -> diameter of the sensor face (m).  For each "
+            "listed probe the run records sensor_pressure, the mean of the probe's wall "
+            "pressure over the segment of the wall of that length centred on the probe "
+            "(solver.probes.sensor_pressure: what a flush-mounted transducer of that diameter "
+            "reads).  The probe must lie on a tank wall (an end wall: a vertical face; the "
+            "floor or the roof: a horizontal one) with the whole face on it.",
+            number("Diameter of the sensor face (m).", exclusiveMinimum=0),
+        ),
         "wall_forces": boolean(
             "Record the horizontal force of the fluid on the two end walls (the "
             "method's wall pressure integrated over each wall, per unit breadth), the "

@@ -24,7 +24,13 @@ from solver.guards import GUARDS_SCHEMA
 from solver.methods import METHODS
 from solver.motion import MOTIONS, motion_schema, read_table
 from solver.pressure.linsolve import SOLVER_SCHEMA
-from solver.probes import DIAGNOSTICS_SCHEMA, GAUGES_SCHEMA, OUTPUTS_SCHEMA, PROBES_SCHEMA
+from solver.probes import (
+    DIAGNOSTICS_SCHEMA,
+    GAUGES_SCHEMA,
+    OUTPUTS_SCHEMA,
+    PROBES_SCHEMA,
+    probe_walls,
+)
 from solver.schema import ConfigError, enum, mapping, number, validate
 from solver.walls import WALLS_SCHEMA
 
@@ -153,6 +159,7 @@ def _check_semantics(scene: dict) -> None:
                     probe[axis],
                     f"must lie inside the tank, 0 <= {axis} <= {size!r} ({size_key})",
                 )
+    _check_sensor_faces(scene)
     for name, gauge in scene["gauges"].items():
         if not 0 <= gauge["x"] <= length:
             raise _fail(
@@ -179,6 +186,40 @@ def _check_semantics(scene: dict) -> None:
         if key != "kind" and key not in own:
             raise _fail(
                 f"motion.{key}", motion[key], f"not a parameter of motion kind {motion['kind']!r}"
+            )
+
+
+def _check_sensor_faces(scene: dict) -> None:
+    """``outputs.sensor_faces``: each names a probe on one tank wall, its face on that wall."""
+    tank = scene["tank"]
+    length, height, roof = tank["length"], tank["height"], tank["roof"]
+    probes = scene["probes"]
+    for name, diameter in scene["outputs"]["sensor_faces"].items():
+        where = f"outputs.sensor_faces.{name}"
+        if name not in probes:
+            known = ", ".join(probes) or "none"
+            raise _fail(where, diameter, f"{name} is not a probe of the scene; probes: {known}")
+        x, y = probes[name]["x"], probes[name]["y"]
+        walls = probe_walls(x, y, length, height, roof)
+        if len(walls) != 1:
+            roof_text = f" or y = {height!r} (roof)" if roof else ""
+            said = "a corner, on two walls" if walls else "on no wall"
+            raise _fail(
+                where,
+                diameter,
+                f"a sensor face needs a probe on one tank wall: x = 0 or x = {length!r} (an "
+                f"end wall, vertical face) or y = 0 (floor){roof_text} (horizontal face); "
+                f"probe {name} at ({x!r}, {y!r}) is {said}",
+            )
+        wall, (ex, _) = walls[0]
+        along, size, axis = (x, length, "x") if ex else (y, height, "y")
+        if along - 0.5 * diameter < -_TOL or along + 0.5 * diameter > size + _TOL:
+            limit = 2.0 * min(along, size - along)
+            raise _fail(
+                where,
+                diameter,
+                f"the face must lie on the {wall} wall, 0 <= {axis} <= {size!r}: a diameter "
+                f"<= {limit:g} m for probe {name} at {axis} = {along!r}",
             )
 
 

@@ -156,6 +156,25 @@ class Simulation:
                 row,
             )
 
+    def sensor_values(self, recorder, out):
+        """Face-averaged wall pressure at every sensor of ``outputs.sensor_faces`` from the
+        current state (see probes.sensor_pressure); ``out[row]`` as in :meth:`probe_values`."""
+        fields = [field for field, _ in self.method.field_arrays()]
+        for row, field in zip(out, fields, strict=True):
+            probes.sensor_pressure(
+                self.position,
+                self.kind,
+                field,
+                recorder.sensor_x,
+                recorder.sensor_y,
+                recorder.sensor_along[:, 0],
+                recorder.sensor_along[:, 1],
+                recorder.sensor_diameter,
+                recorder.sensor_points,
+                self.config.diagnostics.probe_radius * self.l0,
+                row,
+            )
+
     def force_values(self, wall_x, out):
         """Wall forces on the walls at ``wall_x`` and the fluid momentum from the current state
         (``outputs.wall_forces``).
@@ -269,6 +288,11 @@ class Simulation:
         loop.current = np.zeros_like(loop.previous)
         self.probe_values(loop.previous)
         recorder.record_probes(0, loop.previous)
+        if recorder.sensor_series is not None:
+            loop.sensors_previous = np.zeros((len(self.method.fields), len(recorder.sensor_names)))
+            loop.sensors_current = np.zeros_like(loop.sensors_previous)
+            self.sensor_values(recorder, loop.sensors_previous)
+            recorder.record_sensors(0, loop.sensors_previous)
         if recorder.forces is not None:
             loop.forces_previous = np.zeros(recorder.forces[:, 0].shape)
             loop.forces_current = np.zeros_like(loop.forces_previous)
@@ -367,6 +391,9 @@ class Simulation:
             t0 = wallclock.perf_counter()
             previous, current = loop.previous, loop.current
             self.probe_values(current)
+            sensors = recorder.sensor_series is not None
+            if sensors:
+                self.sensor_values(recorder, loop.sensors_current)
             forces = recorder.forces is not None
             if forces:
                 self.force_values(recorder.wall_x, loop.forces_current)
@@ -379,6 +406,12 @@ class Simulation:
                 k = loop.next_sample
                 weight = (k * interval - t_previous) / dt
                 recorder.record_probes(k, previous + weight * (current - previous))
+                if sensors:
+                    recorder.record_sensors(
+                        k,
+                        loop.sensors_previous
+                        + weight * (loop.sensors_current - loop.sensors_previous),
+                    )
                 if forces:
                     recorder.record_forces(
                         k,
@@ -407,6 +440,11 @@ class Simulation:
                 self.snapshot(recorder, loop.next_snapshot, t)
                 loop.next_snapshot += 1
             loop.previous, loop.current = current, previous
+            if sensors:
+                loop.sensors_previous, loop.sensors_current = (
+                    loop.sensors_current,
+                    loop.sensors_previous,
+                )
             if forces:
                 loop.forces_previous, loop.forces_current = (
                     loop.forces_current,

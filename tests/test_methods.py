@@ -36,17 +36,17 @@ def test_each_registered_method_declares_the_interface(name):
     assert cls.bytes_per_particle > 0
     # its own pressure first, under the names every method's runs share
     own = cls.fields[0]
-    assert (own.probe_variable, own.force_variable, own.snapshot_variable) == (
-        "pressure",
-        "wall_force",
-        "pressure",
-    )
+    assert (
+        own.probe_variable,
+        own.sensor_variable,
+        own.force_variable,
+        own.snapshot_variable,
+    ) == ("pressure", "sensor_pressure", "wall_force", "pressure")
     # every output it writes has units and a long name, in the common tables or its own
     variables = VARIABLES | cls.variables
     for field in cls.fields:
-        assert {field.probe_variable, field.force_variable, field.momentum_variable} <= set(
-            variables
-        )
+        names = (field.probe_variable, field.sensor_variable, field.force_variable)
+        assert {*names, field.momentum_variable} <= set(variables)
         assert "particle_" + field.snapshot_variable in SNAPSHOT_VARIABLES | cls.snapshot_variables
     assert set(cls.diagnostics) <= set(variables)
     # its scene sections are in the scene schema
@@ -74,6 +74,7 @@ class ScaledPressure(OriginalMethod):
     fields = OriginalMethod.fields + (
         PressureField(
             probe_variable="pressure_scaled",
+            sensor_variable="sensor_pressure_scaled",
             force_variable="wall_force_scaled",
             momentum_variable="scaled_momentum",
             snapshot_variable="pressure_scaled",
@@ -81,6 +82,7 @@ class ScaledPressure(OriginalMethod):
     )
     variables = {
         "pressure_scaled": ("Pa", "twice the MPS pressure at the probe"),
+        "sensor_pressure_scaled": ("Pa", "twice the MPS pressure over the sensor face"),
         "wall_force_scaled": ("N m-1", "wall force from twice the MPS pressure"),
         "scaled_momentum": ("kg s-1", "fluid momentum (the particles')"),
         "scaled_solves": ("1", "steps since the last sample"),

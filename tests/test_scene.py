@@ -100,7 +100,7 @@ def test_defaults_filled():
         "dt_min": None,
     }
     assert scene["probes"] == {} and scene["gauges"] == {} and scene["snapshots"] == []
-    assert scene["outputs"] == {"surge_front": False, "wall_forces": False}
+    assert scene["outputs"] == {"surge_front": False, "sensor_faces": {}, "wall_forces": False}
     assert scene["motion"] == {"kind": "none"}
     assert scene["mps"] == {
         "re_number_density": 2.1,

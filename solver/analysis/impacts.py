@@ -20,7 +20,10 @@ not on the flow. The MPS probe pressure is noisy at particle scale, so the peak 
 unsmoothed record finer than the sensor depends on the output interval; the sensor model makes
 the peak that of the instrument the benchmark used, whatever the output interval. A record at
 the sensor rate or coarser (the scene ``spheric10_lateral_water`` writes 20 kHz) is its own
-sensor record.
+sensor record. This is the sensor's mean over time; its mean over space, the pressure averaged
+over a sensor face of stated diameter, is the run's ``sensor_pressure`` (scene key
+``outputs.sensor_faces``, :func:`solver.probes.sensor_pressure`), a record that these functions
+take like any probe record.
 
 *Impact* (:func:`find_impacts`): a group of samples of the sensor record above the threshold
 ``p_th``; ``start`` and ``end`` are its threshold crossings (linear interpolation between

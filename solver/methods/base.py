@@ -18,10 +18,12 @@ from dataclasses import dataclass
 @dataclass(frozen=True)
 class PressureField:
     """The output names of one pressure a method reports (its arrays: :meth:`Method.field_arrays`):
-    the pressure sampled at the probes, integrated over the walls and written to snapshots, and
-    the momentum of the velocity field it acts on, recorded beside the wall forces."""
+    the pressure sampled at the probes, averaged over the sensor faces, integrated over the walls
+    and written to snapshots, and the momentum of the velocity field it acts on, recorded beside
+    the wall forces."""
 
     probe_variable: str  # time series at the probes
+    sensor_variable: str  # time series averaged over the sensor faces (outputs.sensor_faces)
     force_variable: str  # wall force per unit breadth
     momentum_variable: str  # fluid momentum of ``velocity``
     snapshot_variable: str  # per-particle field of a snapshot

@@ -115,6 +115,7 @@ class OriginalMethod(Method):
     fields = (
         PressureField(
             probe_variable="pressure",
+            sensor_variable="sensor_pressure",
             force_variable="wall_force",
             momentum_variable="fluid_momentum",
             snapshot_variable="pressure",

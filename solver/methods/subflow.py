@@ -174,12 +174,14 @@ class SubflowMethod(OriginalMethod):
     fields = (
         PressureField(
             probe_variable="pressure",
+            sensor_variable="sensor_pressure",
             force_variable="wall_force",
             momentum_variable="subflow_momentum",
             snapshot_variable="pressure",
         ),
         PressureField(
             probe_variable="pressure_mps",
+            sensor_variable="sensor_pressure_mps",
             force_variable="wall_force_mps",
             momentum_variable="fluid_momentum",
             snapshot_variable="pressure_mps",
@@ -187,6 +189,11 @@ class SubflowMethod(OriginalMethod):
     )
     variables = {
         "pressure_mps": ("Pa", "wall pressure at the probe from the MPS pressure of eq. (6)"),
+        "sensor_pressure_mps": (
+            "Pa",
+            "wall pressure averaged over the sensor face from the MPS pressure of eq. (6) "
+            "(outputs.sensor_faces)",
+        ),
         "subflow_iterations": (
             "1",
             "mean sub-flow pressure-solver iterations per step since the last sample",
