@@ -178,3 +178,28 @@ def test_peak_factors_are_geometric_means_of_the_ratio_or_its_inverse():
     factors = headline.peak_factors(comparison)  # the coarser spacing left out
     assert factors["a"] == pytest.approx(2.0) and factors["b"] == pytest.approx(2.0)
     assert headline.peak_factors(pd.DataFrame()).empty
+
+
+def test_throughput_checks_at_the_target_spacing():
+    bench = {
+        "throughput": pd.DataFrame(
+            {
+                "method": ["original", "subflow", "original"],
+                "l0": [0.0025, 0.0025, 0.005],
+                "threads": [2, 2, 2],
+                "particle_steps_per_s": [1.2e6, 5.0e5, 9.0e5],
+            }
+        )
+    }
+    targets = {"original": 1.0e6, "subflow": 6.0e5}
+    checks = headline.checks_table(_tables(), VARIANT, bench, targets)
+    rows = checks[checks["check"].str.startswith("throughput")].set_index("method")
+    assert len(rows) == 2  # the 5 mm row has no target
+    assert rows.loc["original", "verdict"] == "PASS" and rows.loc["subflow", "verdict"] == "FAIL"
+    assert rows.loc["subflow", "tolerance"] == ">= 6e+05"
+    assert (
+        headline.checks_table(_tables(), VARIANT, None, targets)["check"]
+        .str.startswith("throughput")
+        .sum()
+        == 0
+    )

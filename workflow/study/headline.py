@@ -167,11 +167,16 @@ def ratio(numerator: Value | None, denominator: Value | None) -> Value | None:
 
 
 def checks_table(
-    tables: dict[str, pd.DataFrame], variant: dict, bench: dict | None = None
+    tables: dict[str, pd.DataFrame],
+    variant: dict,
+    bench: dict | None = None,
+    throughput_targets: dict[str, float] | None = None,
 ) -> pd.DataFrame:
     """Every check of the study that has a tolerance (:data:`TOLERANCES`), per case and method
     at the case's finest spacing: the ensemble median, the tolerance, PASS / FAIL and where
-    the tolerance comes from; then the runs that completed and the statistical regression."""
+    the tolerance comes from; then the runs that completed, the statistical regression and,
+    where the variant runs the benchmark, its throughput against ``throughput_targets``
+    (method -> particle-steps/s at l0 = 2.5 mm)."""
     ensemble = tables["ensemble"]
     methods = _methods(variant)
     rows = []
@@ -283,7 +288,41 @@ def checks_table(
                 "source": "data/baselines/",
             }
         )
+    rows += _throughput_rows(bench, throughput_targets or {})
     return pd.DataFrame(rows, columns=CHECK_COLUMNS)
+
+
+#: the spacing at which the benchmark's throughput targets hold (mm)
+TARGET_SPACING_MM = 2.5
+
+
+def _throughput_rows(bench: dict | None, targets: dict[str, float]) -> list[dict]:
+    """One check per method of the benchmark (``bench --quick``) at l0 = 2.5 mm: its
+    particle-steps per second against the method's target."""
+    if bench is None or not len(bench.get("throughput", [])):
+        return []
+    rows = []
+    table = bench["throughput"]
+    at = table[np.isclose(1000 * table["l0"].astype(float), TARGET_SPACING_MM)]
+    for r in at.itertuples():
+        target = targets.get(r.method)
+        if target is None:
+            continue
+        speed = float(r.particle_steps_per_s)
+        rows.append(
+            {
+                "check": f"throughput, particle-steps/s ({int(r.threads)} threads)",
+                "case": "bench --quick",
+                "method": r.method,
+                "l0_mm": TARGET_SPACING_MM,
+                "members": "",
+                "value": speed,
+                "tolerance": f">= {target:.3g}",
+                "verdict": PASS if speed >= target else FAIL,
+                "source": "docs/performance.md",
+            }
+        )
+    return rows
 
 
 def _percent(v: float) -> str:

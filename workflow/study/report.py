@@ -444,7 +444,9 @@ def build_sections(
     )
     checks = "Checks with a tolerance, finest spacing (FAIL rows marked)"
     verdicts = "Verdict per case"
-    summary.tables.append((checks, headline.checks_table(tables, variant, bench)))
+    summary.tables.append(
+        (checks, headline.checks_table(tables, variant, bench, THROUGHPUT_TARGETS))
+    )
     comparison = headline.rolling_comparison(tables, variant)
     summary.tables.append((verdicts, verdict_table(runs, tables["ensemble"], cases, comparison)))
     summary.summary_tables |= {checks, verdicts}
