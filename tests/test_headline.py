@@ -203,3 +203,36 @@ def test_throughput_checks_at_the_target_spacing():
         .sum()
         == 0
     )
+
+
+def test_rolling_impacts_against_the_measured_repetitions():
+    rows = []
+    for method, peaks in (("original", (2000.0, 8000.0)), ("stabilised", (3632.75, 4604.05))):
+        for member in (0, 1):
+            for impact, peak in zip((1, 2), peaks, strict=True):
+                rows.append(
+                    {
+                        "case": "spheric10",
+                        "method": method,
+                        "l0_mm": 10.0,
+                        "fingerprint": "x",
+                        "member": member,
+                        "completed": True,
+                        "statistic": f"impact{impact}_pressure",
+                        "value": peak,
+                    }
+                )
+    tables = {**_tables(), "members": pd.DataFrame(rows)}
+    variant = {
+        **VARIANT,
+        "cases": {"spheric10": {"scene": "spheric10_lateral_water", "kind": "rolling"}},
+    }
+    comparison = headline.rolling_comparison(tables, variant)
+    stabilised = comparison[comparison["method"] == "stabilised"].sort_values("impact")
+    # the measured medians of impacts 1 and 2 themselves: ratio 1
+    assert stabilised["median_ratio"].to_numpy() == pytest.approx([1.0, 1.0])
+    (sentence,) = headline._rolling_sentences(tables, variant)
+    assert "3.6 / 4.6 kPa for the stabilised method (ratio 1.00 / 1.00)" in sentence
+    assert "medians of 2 members" in sentence and "102 measured repetitions" in sentence
+    factors = headline.peak_factors(comparison)
+    assert factors["stabilised"] == pytest.approx(1.0) and factors["original"] > 1.0

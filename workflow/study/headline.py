@@ -572,7 +572,7 @@ def _rolling_sentences(tables, variant) -> list[str]:
             continue
         medians = " / ".join(f"{v / 1000:.1f}" for v in mine["sim_peak_median_pa"])
         ratios = " / ".join(f"{v:.2f}" for v in mine["median_ratio"])
-        parts.append(f"{METHOD_NAME[method]} {medians} kPa (ratio {ratios})")
+        parts.append(f"{medians} kPa for {METHOD_NAME[method]} (ratio {ratios})")
     n = int(sub["members"].min())
     realization = "one realization" if n == 1 else f"medians of {n} members"
     return [
