@@ -67,6 +67,30 @@ def lattice_constants(l0, re_number_density, re_gradient, re_laplacian, dim=2):
     )
 
 
+def higher_order_laplacian_coefficient(l0, re, n0, dim=2, normalised=True):
+    """``coef = C (5 - d) re / n0`` of the higher-order Laplacian (HL) of Khayyer & Gotoh (2010,
+    Appl. Ocean Res. 32:124-131), ``lap phi_i = coef sum_j (phi_j - phi_i) / r_ij^3``
+    (:func:`solver.operators.poisson_row_higher_order_at`); ``re`` and ``n0`` those of the
+    Laplacian's radius, as eq. (3) uses them.
+
+    As written (``C = 1``) HL is not exact for a quadratic on the MPS lattice: for ``phi = x^2 +
+    y^2`` (``lap phi = 2d = 4``) the sum is ``3 re sum_j (1/r_j) / n0``, which in the continuum
+    limit is ``3 re (2 pi re) / (pi re^2) = 6`` (sum of 1/r against ``n0 = sum(re/r - 1)``), and
+    on the square lattice 8.50, 7.43, 6.71 for re = 2.1, 3.1, 4 l0.  ``normalised`` (the default)
+    takes ``C = 2d n0 / ((5 - d) re sum_j 1/r_j)`` over the ideal lattice (0 < r < re, the support
+    of the matrix row), which makes it exact for a quadratic there, as lambda makes eq. (3):
+    C = 0.470, 0.539, 0.596 for re = 2.1, 3.1, 4 l0 (2/3 in the continuum limit).
+    """
+    if dim != 2:
+        raise ValueError("only 2D lattices are supported")
+    reach = int(np.ceil(re / l0)) + 1
+    i, j = np.meshgrid(np.arange(-reach, reach + 1), np.arange(-reach, reach + 1))
+    r = l0 * np.hypot(i, j).ravel()
+    r = r[(r > 0.0) & (r < re)]
+    c = 2.0 * dim * n0 / ((5 - dim) * re * float((1.0 / r).sum())) if normalised else 1.0
+    return c * (5 - dim) * re / n0
+
+
 def wall_spacing(extent, l0):
     """Spacing of the wall particles along a wall of inner length ``extent`` (``tank.wall_fit``).
 

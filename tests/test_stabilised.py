@@ -115,7 +115,7 @@ def test_correct_runs_the_symmetric_gradient_on_fluid_particles():
 def test_the_method_is_registered_and_its_section_checked():
     assert "stabilised" in METHODS
     scene = load_scene("hydrostatic", ["method=stabilised"])
-    assert scene["stabilised"] == {"pressure_gradient": "symmetric"}
+    assert scene["stabilised"] == {"pressure_gradient": "symmetric", "laplacian": "standard"}
     with pytest.raises(ConfigError, match="stabilised.pressure_gradient"):
         load_scene("hydrostatic", ["method=stabilised", "stabilised.pressure_gradient=corrected"])
 
@@ -133,3 +133,72 @@ def test_with_the_minimum_gradient_it_is_the_original_step():
     stabilised = solver.run(load_scene("hydrostatic", [*SHORT, "method=stabilised"]))
     assert np.array_equal(original.pressure.values, same.pressure.values)
     assert not np.array_equal(original.pressure.values, stabilised.pressure.values)
+
+
+# -- the higher-order Laplacian of Khayyer & Gotoh (2010), stabilised.laplacian: higher_order --
+def _hl_lattice_sum(re):
+    """sum_j 1 / r_j over the ideal square lattice (0 < r < re), in 1/m, written out here."""
+    reach = int(np.ceil(re / L0)) + 1
+    i, j = np.meshgrid(np.arange(-reach, reach + 1), np.arange(-reach, reach + 1))
+    r = L0 * np.hypot(i, j).ravel()
+    return float((1.0 / r[(r > 0.0) & (r < re)]).sum())
+
+
+@pytest.mark.parametrize("normalised", [True, False])
+def test_higher_order_laplacian_of_a_quadratic_on_the_lattice(lattice, normalised):
+    """-lap(x^2 + y^2) = -4 to round-off with the normalised C; with C = 1 (the form as written)
+    the estimate is 3 re sum_j (1/r_j) / n0 (8.50 for re = 2.1 l0; 6 in the continuum limit)."""
+    from solver.geometry import higher_order_laplacian_coefficient
+
+    position, kind, start, index, interior, c = lattice
+    # re = 2.1 l0: no lattice point on the edge of the support (at re = 4 l0 the four points at
+    # r = re fall inside or outside by rounding of the positions)
+    n0 = c.n0_number_density
+    coef = higher_order_laplacian_coefficient(L0, RE_SMALL, n0, normalised=normalised)
+    expected = 4.0 if normalised else 3.0 * RE_SMALL * _hl_lattice_sum(RE_SMALL) / n0
+    if not normalised:
+        assert expected == pytest.approx(8.5048, abs=1e-4)
+    unknown = np.ones(len(position), bool)
+    col, val = np.zeros(len(index), np.int32), np.zeros(len(index))
+    p = position[:, 0] ** 2 + position[:, 1] ** 2
+    for i in np.flatnonzero(interior)[:20]:
+        diag, length = operators.poisson_row_higher_order_at(
+            i, position, kind, unknown, start, index, RE_SMALL, RE_SMALL**2, coef, 0.0, col, val
+        )
+        entries = slice(start[i], start[i] + length)
+        lap = -(diag * p[i] + val[entries] @ p[col[entries]])
+        assert lap == pytest.approx(expected, rel=1e-9)
+
+
+def test_higher_order_laplacian_constant_tends_to_six_without_normalisation():
+    """C = 1: 3 re sum(1/r) / n0 on the lattice for re = 2.1, 3.1, 4 l0 and a wide radius."""
+    from solver.geometry import higher_order_laplacian_coefficient, lattice_constants
+
+    estimates = []
+    for re in (2.1, 3.1, 4.0, 20.0):
+        n0 = lattice_constants(L0, re * L0, re * L0, re * L0).n0_laplacian
+        raw = higher_order_laplacian_coefficient(L0, re * L0, n0, normalised=False)
+        estimates.append(raw * _hl_lattice_sum(re * L0))
+        norm = higher_order_laplacian_coefficient(L0, re * L0, n0)
+        assert norm * _hl_lattice_sum(re * L0) == pytest.approx(4.0, rel=1e-12)
+    assert estimates[:3] == pytest.approx([8.5048, 7.4265, 6.7069], abs=1e-4)
+    assert estimates[3] == pytest.approx(6.0, abs=0.2)
+
+
+def test_laplacian_key_is_checked():
+    scene = load_scene("hydrostatic", ["method=stabilised"])
+    assert scene["stabilised"]["laplacian"] == "standard"
+    with pytest.raises(ConfigError, match="stabilised.laplacian") as error:
+        load_scene("hydrostatic", ["method=stabilised", "stabilised.laplacian=lsmps"])
+    assert "\n" not in str(error.value)
+
+
+def test_with_the_standard_laplacian_it_is_the_original_step():
+    """``laplacian: standard`` (with the eq. (1) gradient) is the original run bit for bit; the
+    higher-order Laplacian changes it."""
+    minimum = [*SHORT, "method=stabilised", "stabilised.pressure_gradient=minimum"]
+    original = solver.run(load_scene("hydrostatic", SHORT))
+    same = solver.run(load_scene("hydrostatic", [*minimum, "stabilised.laplacian=standard"]))
+    higher = solver.run(load_scene("hydrostatic", [*minimum, "stabilised.laplacian=higher_order"]))
+    assert np.array_equal(original.pressure.values, same.pressure.values)
+    assert not np.array_equal(original.pressure.values, higher.pressure.values)

@@ -179,9 +179,14 @@ class OriginalMethod(Method):
         self.n_surface = pressure.free_surface(
             sim.kind, self.number_density, lat.n0_number_density, m.surface_beta, self.unknown
         )
-        coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
+        if self.higher_order_laplacian():
+            coef = self.hl_coefficient
+            assemble = pressure.assemble_poisson_higher_order
+        else:
+            coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
+            assemble = pressure.assemble_poisson
         shift = sim.density * m.compressibility / dt**2
-        pressure.assemble_poisson(
+        assemble(
             sim.position,
             sim.kind,
             self.unknown,
@@ -301,6 +306,13 @@ class OriginalMethod(Method):
     def symmetric_gradient(self):
         """Whether eq. (7) takes the pairwise-antisymmetric gradient (the stabilised method) instead
         of eq. (1) (:func:`solver.mps.correct`)."""
+        return False
+
+    def higher_order_laplacian(self):
+        """Whether the Poisson matrix of eq. (6) takes the higher-order Laplacian of Khayyer &
+        Gotoh (2010) instead of eq. (3) (:func:`solver.pressure.assemble_poisson_higher_order`;
+        the stabilised method's ``stabilised.laplacian``); ``hl_coefficient`` is then its
+        ``coef``."""
         return False
 
     def step(self, t, dt, timers):

@@ -19,12 +19,18 @@ the CMPS gradient of Khayyer & Gotoh (2008) and Fickian particle shifting (after
 were each tried on the still-water scene; only the antisymmetric gradient lowered the largest speed
 at no extra cost, so it is the only ingredient here, a scene parameter
 (``stabilised.pressure_gradient``) that can be switched back to eq. (1) for comparison.
+
+``stabilised.laplacian: higher_order`` swaps the Laplacian of the Poisson matrix (eq. 3) for the
+higher-order Laplacian of Khayyer & Gotoh (2010), normalised on the initial lattice (docs/
+stabilised.md, "Higher-order Laplacian"); the default ``standard`` is eq. (3).
 """
 
+from solver.geometry import higher_order_laplacian_coefficient
 from solver.methods.original import OriginalMethod
 from solver.schema import enum, mapping
 
 MONAGHAN1992 = "Monaghan (1992, Annu. Rev. Astron. Astrophys. 30, 543-574)"
+KG2010 = "Khayyer & Gotoh (2010, Appl. Ocean Res. 32, 124-131)"
 
 STABILISED_SCHEMA = mapping(
     "Stabilised MPS step (method: stabilised).",
@@ -35,6 +41,14 @@ STABILISED_SCHEMA = mapping(
             "minimum, eq. (1) with the neighbourhood minimum pressure as in the original method.",
             ["symmetric", "minimum"],
             "symmetric",
+        ),
+        "laplacian": enum(
+            "Laplacian of the pressure Poisson matrix: standard, eq. (3) with lambda; "
+            f"higher_order, the HL of {KG2010}, pair weight C (5 - d) re / (n0 r^3) with C "
+            "normalised to be exact for a quadratic on the initial lattice "
+            "(solver.geometry.higher_order_laplacian_coefficient).",
+            ["standard", "higher_order"],
+            "standard",
         ),
     },
     default={},
@@ -50,5 +64,15 @@ class StabilisedMethod(OriginalMethod):
     # the same arrays as the original method; the gradient loop costs the same
     bytes_per_particle = OriginalMethod.bytes_per_particle
 
+    def __init__(self, sim):
+        super().__init__(sim)
+        lat = sim.lattice
+        self.hl_coefficient = higher_order_laplacian_coefficient(
+            lat.l0, lat.re_laplacian, lat.n0_laplacian
+        )
+
     def symmetric_gradient(self):
         return self.sim.config.stabilised.pressure_gradient == "symmetric"
+
+    def higher_order_laplacian(self):
+        return self.sim.config.stabilised.laplacian == "higher_order"

@@ -29,7 +29,11 @@ from solver.pressure.linsolve import (
     pcg_jacobi,
     pcg_sgs,
 )
-from solver.pressure.poisson import assemble_poisson, pin_isolated_groups
+from solver.pressure.poisson import (
+    assemble_poisson,
+    assemble_poisson_higher_order,
+    pin_isolated_groups,
+)
 from solver.pressure.sources import SOURCE_SCHEMA, SOURCES, mps_source, source_term
 from solver.pressure.surface import free_surface
 
@@ -47,6 +51,7 @@ __all__ = [
     "SymmetricGaussSeidelCG",
     "aggregate",
     "assemble_poisson",
+    "assemble_poisson_higher_order",
     "compact_csr",
     "free_surface",
     "make_solver",
