@@ -70,7 +70,7 @@ def lattice_constants(l0, re_number_density, re_gradient, re_laplacian, dim=2):
 def higher_order_laplacian_coefficient(l0, re, n0, dim=2, normalised=True):
     """``coef = C (5 - d) re / n0`` of the higher-order Laplacian (HL) of Khayyer & Gotoh (2010,
     Appl. Ocean Res. 32:124-131), ``lap phi_i = coef sum_j (phi_j - phi_i) / r_ij^3``
-    (:func:`solver.operators.poisson_row_higher_order_at`); ``re`` and ``n0`` those of the
+    (``higher_order`` of :func:`solver.operators.poisson_row_at`); ``re`` and ``n0`` those of the
     Laplacian's radius, as eq. (3) uses them.
 
     As written (``C = 1``) HL is not exact for a quadratic on the MPS lattice: for ``phi = x^2 +

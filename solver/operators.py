@@ -381,13 +381,22 @@ def divergence_at(
 
 
 @numba.njit(inline="always")
-def poisson_row_at(i, position, kind, unknown, start, index, re, re2, coef, shift, col, val):
+def poisson_row_at(
+    i, position, kind, unknown, start, index, re, re2, coef, shift, col, val, higher_order=False
+):
     """Row ``i`` of ``-lap P + shift P`` with the Laplacian of eq. (3) as a matrix.
 
     ``coef = 2d / (lambda n0)``.  Every non-dummy neighbour within ``re`` adds ``coef w`` to the
     diagonal; the unknown ones also get the entry ``-coef w``, written to ``col, val`` from slot
     ``start[i]`` on (Dirichlet neighbours, ``P = 0``, need none).  Returns ``(diagonal, row
     length)``.
+
+    ``higher_order``: the higher-order Laplacian (HL) of Khayyer & Gotoh (2010, Appl. Ocean Res.
+    32:124-131) instead, ``lap phi_i = (1 / n0) sum_j C (5 - d) re / r_ij^3 (phi_j - phi_i)``
+    (the divergence of the kernel gradient, second derivatives of ``w = re / r - 1``, no
+    lambda), with ``coef = C (5 - d) re / n0``
+    (:func:`solver.geometry.higher_order_laplacian_coefficient`): the pair entry is ``coef /
+    r^3`` in place of ``coef w``, over the same neighbours (non-dummy, ``0 < r < re``).
     """
     xi = position[i, 0]
     yi = position[i, 1]
@@ -402,42 +411,10 @@ def poisson_row_at(i, position, kind, unknown, start, index, re, re2, coef, shif
         r2 = dx * dx + dy * dy
         if r2 >= re2 or r2 <= 0.0:  # weight(r, re) == 0
             continue
-        a = coef * weight_within(np.sqrt(r2), re)
-        d += a
-        if unknown[j]:
-            col[m] = j
-            val[m] = -a
-            m += 1
-    return d, m - start[i]
-
-
-@numba.njit(inline="always")
-def poisson_row_higher_order_at(
-    i, position, kind, unknown, start, index, re, re2, coef, shift, col, val
-):
-    """Row ``i`` of ``-lap P + shift P`` with the higher-order Laplacian (HL) of Khayyer & Gotoh
-    (2010, Appl. Ocean Res. 32:124-131) as a matrix.
-
-    HL: ``lap phi_i = (1 / n0) sum_j C (5 - d) re / r_ij^3 (phi_j - phi_i)``, the divergence of
-    the kernel gradient (second derivatives of ``w = re / r - 1``), no lambda.  ``coef = C (5 - d)
-    re / n0`` (:func:`solver.geometry.higher_order_laplacian_coefficient`); the pair entry is
-    ``coef / r^3`` where :func:`poisson_row_at` has ``coef w``, over the same neighbours (non-dummy,
-    ``0 < r < re``).  Returns ``(diagonal, row length)``.
-    """
-    xi = position[i, 0]
-    yi = position[i, 1]
-    d = shift
-    m = start[i]
-    for k in range(start[i], start[i + 1]):
-        j = index[k]
-        if kind[j] == DUMMY:
-            continue
-        dx = position[j, 0] - xi
-        dy = position[j, 1] - yi
-        r2 = dx * dx + dy * dy
-        if r2 >= re2 or r2 <= 0.0:  # the support of poisson_row_at
-            continue
-        a = coef / (r2 * np.sqrt(r2))
+        if higher_order:
+            a = coef / (r2 * np.sqrt(r2))
+        else:
+            a = coef * weight_within(np.sqrt(r2), re)
         d += a
         if unknown[j]:
             col[m] = j

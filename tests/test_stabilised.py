@@ -162,8 +162,20 @@ def test_higher_order_laplacian_of_a_quadratic_on_the_lattice(lattice, normalise
     col, val = np.zeros(len(index), np.int32), np.zeros(len(index))
     p = position[:, 0] ** 2 + position[:, 1] ** 2
     for i in np.flatnonzero(interior)[:20]:
-        diag, length = operators.poisson_row_higher_order_at(
-            i, position, kind, unknown, start, index, RE_SMALL, RE_SMALL**2, coef, 0.0, col, val
+        diag, length = operators.poisson_row_at(
+            i,
+            position,
+            kind,
+            unknown,
+            start,
+            index,
+            RE_SMALL,
+            RE_SMALL**2,
+            coef,
+            0.0,
+            col,
+            val,
+            True,
         )
         entries = slice(start[i], start[i] + length)
         lap = -(diag * p[i] + val[entries] @ p[col[entries]])

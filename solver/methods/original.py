@@ -179,14 +179,13 @@ class OriginalMethod(Method):
         self.n_surface = pressure.free_surface(
             sim.kind, self.number_density, lat.n0_number_density, m.surface_beta, self.unknown
         )
-        if self.higher_order_laplacian():
+        higher_order = self.higher_order_laplacian()
+        if higher_order:
             coef = self.hl_coefficient
-            assemble = pressure.assemble_poisson_higher_order
         else:
             coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
-            assemble = pressure.assemble_poisson
         shift = sim.density * m.compressibility / dt**2
-        assemble(
+        pressure.assemble_poisson(
             sim.position,
             sim.kind,
             self.unknown,
@@ -199,6 +198,7 @@ class OriginalMethod(Method):
             self.row_len,
             self.col,
             self.val,
+            higher_order,
         )
         if shift == 0.0:
             pressure.pin_isolated_groups(
@@ -310,9 +310,9 @@ class OriginalMethod(Method):
 
     def higher_order_laplacian(self):
         """Whether the Poisson matrix of eq. (6) takes the higher-order Laplacian of Khayyer &
-        Gotoh (2010) instead of eq. (3) (:func:`solver.pressure.assemble_poisson_higher_order`;
-        the stabilised method's ``stabilised.laplacian``); ``hl_coefficient`` is then its
-        ``coef``."""
+        Gotoh (2010) instead of eq. (3) (``higher_order`` of
+        :func:`solver.pressure.assemble_poisson`; the stabilised method's
+        ``stabilised.laplacian``); ``hl_coefficient`` is then its ``coef``."""
         return False
 
     def step(self, t, dt, timers):

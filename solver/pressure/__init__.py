@@ -31,7 +31,6 @@ from solver.pressure.linsolve import (
 )
 from solver.pressure.poisson import (
     assemble_poisson,
-    assemble_poisson_higher_order,
     pin_isolated_groups,
 )
 from solver.pressure.sources import SOURCE_SCHEMA, SOURCES, mps_source, source_term
@@ -51,7 +50,6 @@ __all__ = [
     "SymmetricGaussSeidelCG",
     "aggregate",
     "assemble_poisson",
-    "assemble_poisson_higher_order",
     "compact_csr",
     "free_surface",
     "make_solver",

@@ -27,16 +27,30 @@ import numba
 import numpy as np
 from numba import prange
 
-from solver.operators import poisson_row_at, poisson_row_higher_order_at
+from solver.operators import poisson_row_at
 
 
 @numba.njit(parallel=True, cache=True)
 def assemble_poisson(
-    position, kind, unknown, start, index, re, coef, diagonal_shift, diag, row_len, col, val
+    position,
+    kind,
+    unknown,
+    start,
+    index,
+    re,
+    coef,
+    diagonal_shift,
+    diag,
+    row_len,
+    col,
+    val,
+    higher_order=False,
 ):
     """CSR rows of ``-laplacian(P) + shift * P`` (eq. 3) for the unknowns; identity elsewhere.
 
-    Each row is the shared per-particle kernel :func:`solver.operators.poisson_row_at`.
+    Each row is the shared per-particle kernel :func:`solver.operators.poisson_row_at`;
+    ``higher_order`` takes the higher-order Laplacian of Khayyer & Gotoh (2010) there (``coef =
+    C (5 - d) re / n0``, :func:`solver.geometry.higher_order_laplacian_coefficient`).
 
     ``col``/``val`` have the capacity of the neighbour list: row ``i`` uses the slots
     ``start[i] .. start[i] + row_len[i]``.
@@ -48,28 +62,19 @@ def assemble_poisson(
             diag[i] = 1.0
             continue
         diag[i], row_len[i] = poisson_row_at(
-            i, position, kind, unknown, start, index, re, re2, coef, diagonal_shift, col, val
-        )
-
-
-@numba.njit(parallel=True, cache=True)
-def assemble_poisson_higher_order(
-    position, kind, unknown, start, index, re, coef, diagonal_shift, diag, row_len, col, val
-):
-    """:func:`assemble_poisson` with the higher-order Laplacian of Khayyer & Gotoh (2010), row by
-    row :func:`solver.operators.poisson_row_higher_order_at` (``coef = C (5 - d) re / n0``).
-
-    A kernel of its own, so that the eq. (3) assembly of the original and sub-flow methods is
-    compiled and run exactly as before.
-    """
-    re2 = re * re
-    for i in prange(position.shape[0]):
-        row_len[i] = 0
-        if not unknown[i]:
-            diag[i] = 1.0
-            continue
-        diag[i], row_len[i] = poisson_row_higher_order_at(
-            i, position, kind, unknown, start, index, re, re2, coef, diagonal_shift, col, val
+            i,
+            position,
+            kind,
+            unknown,
+            start,
+            index,
+            re,
+            re2,
+            coef,
+            diagonal_shift,
+            col,
+            val,
+            higher_order,
         )
 
 
