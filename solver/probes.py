@@ -37,7 +37,6 @@ def probe_pressure(position, kind, pressure, probe_x, probe_y, radius, out):
         out[p] = num / den if den > 0.0 else 0.0
 
 
-@numba.njit(cache=True)
 def sensor_pressure(
     position, kind, pressure, centre_x, centre_y, along_x, along_y, diameter, points, radius, out
 ):
@@ -54,49 +53,26 @@ def sensor_pressure(
 
         ``p_face = (1 / (K - 1)) [p(q_0) / 2 + p(q_1) + ... + p(q_{K-2}) + p(q_{K-1}) / 2]``
 
-    of ``1 / D int_face p ds``, where ``p(q)`` is the point estimator of :func:`probe_pressure`
-    (weight ``(1 - r / R)^2`` over the fluid and wall particles within ``R = radius`` of ``q``),
-    evaluated in the same summation order, so each ``p(q_k)`` is bit for bit the probe value at
-    ``q_k``.  The recorder uses ``K = max(3, ceil(D / (l0 / 4)) + 1)`` (:func:`face_points`).
-    For a field linear along the face the mean is the point value at ``c`` (the points are
-    symmetric about it); the trapezoid's own error on a field with curvature ``p''`` along the
-    face is ``h^2 p'' / 12``.  One pass over the particles per sensor: each particle within R
-    of the face line adds to the points within R of it.  A dry point reads 0, as a dry probe.
+    of ``1 / D int_face p ds``, where ``p(q)`` is the point estimator :func:`probe_pressure`
+    itself, evaluated at the ``q_k`` of every sensor in one call.  The recorder uses ``K =
+    max(3, ceil(D / (l0 / 4)) + 1)`` (:func:`face_points`).  For a field linear along the face
+    the mean is the point value at ``c`` (the points are symmetric about it); the trapezoid's own
+    error on a field with curvature ``p''`` along the face is ``h^2 p'' / 12``.  A dry point
+    reads 0, as a dry probe.  Cost: one pass over the particles per face point.
     """
-    for s in range(centre_x.shape[0]):
-        k_points = points[s]
-        h = diameter[s] / (k_points - 1)
-        half = 0.5 * (k_points - 1)
-        qx = np.empty(k_points)
-        qy = np.empty(k_points)
-        for k in range(k_points):
-            offset = (k - half) * h
-            qx[k] = centre_x[s] + offset * along_x[s]
-            qy[k] = centre_y[s] + offset * along_y[s]
-        num = np.zeros(k_points)
-        den = np.zeros(k_points)
-        for i in range(position.shape[0]):
-            if kind[i] == DUMMY:
-                continue
-            dx = position[i, 0] - centre_x[s]
-            dy = position[i, 1] - centre_y[s]
-            if abs(dy * along_x[s] - dx * along_y[s]) >= radius:
-                continue  # farther than R from the face line
-            a = dx * along_x[s] + dy * along_y[s]
-            # the points within R along the face, and one more each side against round-off
-            k0 = max(0.0, np.floor((a - radius) / h + half) - 1.0)
-            k1 = min(k_points - 1.0, np.ceil((a + radius) / h + half) + 1.0)
-            for k in range(int(k0), int(k1) + 1):
-                r = np.hypot(position[i, 0] - qx[k], position[i, 1] - qy[k])
-                if r < radius:
-                    w = (1.0 - r / radius) ** 2
-                    num[k] += w * pressure[i]
-                    den[k] += w
-        total = 0.0
-        for k in range(k_points):
-            value = num[k] / den[k] if den[k] > 0.0 else 0.0
-            total += 0.5 * value if k == 0 or k == k_points - 1 else value
-        out[s] = total / (k_points - 1)
+    points = np.asarray(points, np.int64)
+    offsets = np.concatenate([np.arange(k) - 0.5 * (k - 1) for k in points])
+    sensor = np.repeat(np.arange(points.size), points)
+    step = (np.asarray(diameter, float) / (points - 1))[sensor] * offsets
+    qx = np.asarray(centre_x, float)[sensor] + step * np.asarray(along_x, float)[sensor]
+    qy = np.asarray(centre_y, float)[sensor] + step * np.asarray(along_y, float)[sensor]
+    values = np.zeros(qx.size)
+    probe_pressure(position, kind, pressure, qx, qy, radius, values)
+    first = 0
+    for s, k in enumerate(points):
+        v = values[first : first + k]
+        out[s] = (0.5 * v[0] + v[1:-1].sum() + 0.5 * v[-1]) / (k - 1)
+        first += k
 
 
 def face_points(diameter, l0):
