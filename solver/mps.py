@@ -26,6 +26,7 @@ from solver.operators import (
     SUM_FASTMATH,
     gradient_at,
     laplacian_sum_vector_at,
+    space_potential_gradient_at,
     symmetric_gradient_at,
 )
 
@@ -136,6 +137,58 @@ def collide(position, velocity, kind, start, index, distance, restitution, dt, s
 
 
 @numba.njit(parallel=True, cache=True)
+def dynamic_stabilisation(
+    position, velocity, kind, start, index, distance, coefficient, dt, scratch
+):
+    """Pairwise position correction against clumping, after the dynamic stabilisation (DS) of
+    Tsuruta, Khayyer & Gotoh (2013, Comput. Fluids 82, 158-164).
+
+    Every pair of a fluid particle ``i`` and a non-dummy neighbour ``j`` closer than
+    ``distance`` is pushed apart along ``r_ij``: ``dr_i = -coefficient s (distance - r) r_ij /
+    r`` with the share ``s = 1/2`` of a fluid pair (each particle takes half, so the pair's
+    centre and momentum stay) and ``s = 1`` against a wall particle (which does not move).  The
+    velocity takes the same change over the step, ``du_i = dr_i / dt``, as in DS, which corrects
+    both.  A simplified form of DS: the published one sets the displacement from the pair's
+    normal and tangential distances (``sqrt(d^2 - r_perp^2) - r_par``); here it is the overlap
+    along the pair.  Jacobi style (from the positions before; ``scratch`` holds the changes).
+    Returns the number of fluid particles moved.
+    """
+    n = position.shape[0]
+    d2 = distance * distance
+    for i in prange(n):
+        scratch[i, 0] = 0.0
+        scratch[i, 1] = 0.0
+        if kind[i] != FLUID:
+            continue
+        xi = position[i, 0]
+        yi = position[i, 1]
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            if kind[j] == DUMMY:
+                continue
+            dx = position[j, 0] - xi
+            dy = position[j, 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 >= d2 or r2 <= 0.0:
+                continue
+            r = np.sqrt(r2)
+            share = 0.5 if kind[j] == FLUID else 1.0
+            f = coefficient * share * (distance - r) / r
+            scratch[i, 0] -= f * dx
+            scratch[i, 1] -= f * dy
+    count = 0
+    for i in prange(n):
+        if kind[i] != FLUID or (scratch[i, 0] == 0.0 and scratch[i, 1] == 0.0):
+            continue
+        position[i, 0] += scratch[i, 0]
+        position[i, 1] += scratch[i, 1]
+        velocity[i, 0] += scratch[i, 0] / dt
+        velocity[i, 1] += scratch[i, 1] / dt
+        count += 1
+    return count
+
+
+@numba.njit(parallel=True, cache=True)
 def correct(
     position,
     velocity,
@@ -151,6 +204,7 @@ def correct(
     dt,
     scratch,
     symmetric=False,
+    space_potential=False,
 ):
     """Eq. (7) with the gradient model eq. (1) and the neighbourhood minimum pressure.
 
@@ -160,7 +214,9 @@ def correct(
     (Koshizuka & Oka) or the local weight sum (``local``, eq. 1 as printed); without
     ``use_minimum`` the reference is ``P_i`` as printed in eq. (1).  With ``symmetric`` the
     gradient is the pairwise-antisymmetric form of the stabilised method instead
-    (:func:`solver.operators.symmetric_gradient_at`, always normalised by ``n0``).  Then
+    (:func:`solver.operators.symmetric_gradient_at`, always normalised by ``n0``), and with
+    ``space_potential`` also the term of a particle's space potential particle
+    (:func:`solver.operators.space_potential_gradient_at`, Tsuruta et al. 2015).  Then
     ``u^{n+1} = u* - dt/rho grad P`` and ``r^{n+1} = r* + dt (u^{n+1} - u*)``.
     The velocity changes go to the (N, 2) ``scratch`` first: positions must not move while other
     particles still read them.  Returns the largest fluid speed after the correction (m/s).
@@ -174,6 +230,12 @@ def correct(
             gx, gy = symmetric_gradient_at(
                 i, position, pressure, kind, NON_DUMMY, start, index, re_gradient, re2, n0
             )
+            if space_potential:
+                sx, sy = space_potential_gradient_at(
+                    i, position, start, index, re_gradient, re2, n0, pressure[i]
+                )
+                gx += sx
+                gy += sy
         else:
             gx, gy = gradient_at(
                 i,

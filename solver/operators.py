@@ -381,6 +381,71 @@ def divergence_at(
 
 
 @numba.njit(inline="always")
+def number_density_rate_at(i, position, velocity, kind, selection, start, index, re, re2):
+    """Rate of the number density, ``Dn_i/Dt = sum_j (dw/dr)(r_ij) (r_ij . u_ij) / |r_ij|``.
+
+    With ``w = re / r - 1`` (eq. 2), ``dw/dr = -re / r^2``, so ``Dn_i/Dt = -sum_j re (r_ij .
+    u_ij) / r^3`` (``u_ij = u_j - u_i``): the higher-order source (HS) of Khayyer & Gotoh (2009,
+    Coast. Eng. 56, 419-440), the analytic time derivative of eq. (5).  In the continuum limit
+    ``-(1 / n0) Dn/Dt`` is the velocity divergence (for ``u = eps r``: ``2 eps`` in 2D); on the
+    square lattice it is ``eps sum_j re / r / n0``, larger (2.85 eps at ``re = 2.1 l0``).  Over
+    the selected neighbours within ``re``.
+    """
+    xi = position[i, 0]
+    yi = position[i, 1]
+    s = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        if not takes_part(kind, j, selection):
+            continue
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r2 = dx * dx + dy * dy
+        if r2 >= re2 or r2 <= 0.0:
+            continue
+        du = velocity[j, 0] - velocity[i, 0]
+        dv = velocity[j, 1] - velocity[i, 1]
+        s += re / (r2 * np.sqrt(r2)) * (du * dx + dv * dy)
+    return -s
+
+
+@numba.njit(inline="always")
+def space_potential_gradient_at(i, position, start, index, re, re2, n0, phi):
+    """Gradient term of the space potential particle (SPP) of Tsuruta, Khayyer & Gotoh (2015,
+    Int. J. Comput. Fluid Dyn. 29, 100-119), for the pairwise-antisymmetric gradient.
+
+    A particle whose number density (eq. 5, every neighbour within ``re``, dummies included)
+    falls short of ``n0`` gets one virtual neighbour of pressure 0 with the missing weight
+    ``w_s = n0 - n_i``, at the distance ``r_s = re / (w_s + 1)`` where eq. (2) gives that weight,
+    on the side opposite the weighted centroid of its neighbours.  Its term of
+    :func:`symmetric_gradient_at` is ``(d / n0) w_s (phi_i + 0) e_s / r_s``; returned as
+    ``(gx, gy)`` (0 where the neighbourhood is full or the centroid is at the particle).
+    """
+    xi = position[i, 0]
+    yi = position[i, 1]
+    s = 0.0
+    cx = 0.0
+    cy = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r2 = dx * dx + dy * dy
+        if r2 >= re2 or r2 <= 0.0:
+            continue
+        w = weight_within(np.sqrt(r2), re)
+        s += w
+        cx += w * dx
+        cy += w * dy
+    c = np.sqrt(cx * cx + cy * cy)
+    if s >= n0 or c <= 0.0:
+        return 0.0, 0.0
+    ws = n0 - s
+    f = -DIM * phi * ws * (ws + 1.0) / (re * n0 * c)  # w_s / r_s = w_s (w_s + 1) / re
+    return f * cx, f * cy
+
+
+@numba.njit(inline="always")
 def poisson_row_at(
     i, position, kind, unknown, start, index, re, re2, coef, shift, col, val, higher_order=False
 ):
@@ -535,4 +600,18 @@ def divergence(position, velocity, participates, rows, start, index, re, out):
             continue
         out[i] = divergence_at(
             i, position, velocity, kind, NON_DUMMY, start, index, re, re2, 0.0, True, False
+        )
+
+
+@numba.njit(parallel=True, cache=True)
+def number_density_rate(position, velocity, participates, rows, start, index, re, out):
+    """``Dn_i/Dt`` of the higher-order source (:func:`number_density_rate_at`) at the ``rows``."""
+    kind = _kinds_taking_part(participates)
+    re2 = re * re
+    for i in prange(position.shape[0]):
+        if not rows[i]:
+            out[i] = 0.0
+            continue
+        out[i] = number_density_rate_at(
+            i, position, velocity, kind, NON_DUMMY, start, index, re, re2
         )

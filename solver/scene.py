@@ -180,6 +180,18 @@ def _check_semantics(scene: dict) -> None:
     if dt_min is not None and dt_max is not None and dt_min > dt_max:
         raise _fail("time.dt_min", dt_min, f"must be <= {dt_max!r} (time.dt_max)")
 
+    stabilised = scene.get("stabilised", {})
+    if (
+        scene["method"] == "stabilised"
+        and stabilised.get("free_surface") == "space_potential"
+        and stabilised.get("laplacian") == "higher_order"
+    ):
+        raise _fail(
+            "stabilised.free_surface",
+            "space_potential",
+            "needs stabilised.laplacian: standard (its matrix entry is written for eq. 3)",
+        )
+
     motion = scene["motion"]
     own = MOTIONS[motion["kind"]].parameters
     for key in motion:

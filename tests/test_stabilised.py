@@ -4,9 +4,11 @@ The gradient is the pairwise-antisymmetric form ``(d / n0) sum_j w (P_i + P_j) r
 (:func:`solver.operators.symmetric_gradient_at`).  Checked against analytic answers: exact for a
 linear field in the interior of a regular lattice, equal and opposite pair forces (the sum over
 a closed set of particles vanishes), the adjoint of minus the n0-normalised divergence of eq. (9),
-and the kernel :func:`solver.mps.correct` runs it.  The method's step differs from the original
-one only there: with ``stabilised.pressure_gradient: minimum`` it is the original run exactly.
-The still-water, dam-break and sloshing checks are in ``test_stabilised_runs.py`` (slow tier).
+and the kernel :func:`solver.mps.correct` runs it.  With the ingredients of issue 36 switched off
+(``ISSUE22``: threshold free surface, the paper's source, no dynamic stabilisation) the step
+differs from the original one only there: with ``stabilised.pressure_gradient: minimum`` it is
+the original run exactly.  The ingredients themselves: ``test_stabilised_ingredients.py``; the
+still-water and dam-break checks: ``test_stabilised_runs.py`` (slow tier).
 """
 
 import numpy as np
@@ -115,19 +117,34 @@ def test_correct_runs_the_symmetric_gradient_on_fluid_particles():
 def test_the_method_is_registered_and_its_section_checked():
     assert "stabilised" in METHODS
     scene = load_scene("hydrostatic", ["method=stabilised"])
-    assert scene["stabilised"] == {"pressure_gradient": "symmetric", "laplacian": "standard"}
+    assert scene["stabilised"] == {
+        "pressure_gradient": "symmetric",
+        "laplacian": "standard",
+        "free_surface": "space_potential",
+        "source": "mixed",
+        "mixed_gamma": 0.05,
+        "dynamic_stabilisation": 0.2,
+        "stabilisation_distance": 0.9,
+    }
     with pytest.raises(ConfigError, match="stabilised.pressure_gradient"):
         load_scene("hydrostatic", ["method=stabilised", "stabilised.pressure_gradient=corrected"])
 
 
 SHORT = ["resolution.l0=0.03", "time.end=0.2", "time.output_interval=0.02"]
+#: the issue-22 step: the other ingredients of issue 36 switched off
+ISSUE22 = [
+    "stabilised.free_surface=threshold",
+    "stabilised.source=paper",
+    "stabilised.dynamic_stabilisation=0",
+]
 
 
 def test_with_the_minimum_gradient_it_is_the_original_step():
     original = solver.run(load_scene("hydrostatic", SHORT))
     same = solver.run(
         load_scene(
-            "hydrostatic", [*SHORT, "method=stabilised", "stabilised.pressure_gradient=minimum"]
+            "hydrostatic",
+            [*SHORT, "method=stabilised", *ISSUE22, "stabilised.pressure_gradient=minimum"],
         )
     )
     stabilised = solver.run(load_scene("hydrostatic", [*SHORT, "method=stabilised"]))
@@ -208,7 +225,7 @@ def test_laplacian_key_is_checked():
 def test_with_the_standard_laplacian_it_is_the_original_step():
     """``laplacian: standard`` (with the eq. (1) gradient) is the original run bit for bit; the
     higher-order Laplacian changes it."""
-    minimum = [*SHORT, "method=stabilised", "stabilised.pressure_gradient=minimum"]
+    minimum = [*SHORT, "method=stabilised", *ISSUE22, "stabilised.pressure_gradient=minimum"]
     original = solver.run(load_scene("hydrostatic", SHORT))
     same = solver.run(load_scene("hydrostatic", [*minimum, "stabilised.laplacian=standard"]))
     higher = solver.run(load_scene("hydrostatic", [*minimum, "stabilised.laplacian=higher_order"]))

@@ -176,9 +176,7 @@ class OriginalMethod(Method):
             lat.re_number_density,
             self.number_density,
         )
-        self.n_surface = pressure.free_surface(
-            sim.kind, self.number_density, lat.n0_number_density, m.surface_beta, self.unknown
-        )
+        self.n_surface = self.mark_unknowns()
         higher_order = self.higher_order_laplacian()
         if higher_order:
             coef = self.hl_coefficient
@@ -200,19 +198,12 @@ class OriginalMethod(Method):
             self.val,
             higher_order,
         )
+        self.complete_rows(coef)
         if shift == 0.0:
             pressure.pin_isolated_groups(
                 self.unknown, self.diag, sim.start, self.row_len, self.col, self.val
             )
-        pressure.source_term(m.source)(
-            self.number_density,
-            self.unknown,
-            lat.n0_number_density,
-            sim.density,
-            dt,
-            m.relaxation,
-            self.rhs,
-        )
+        self.fill_source(dt)
         self.poisson.setup(self.diag, sim.start, self.row_len, self.col, self.val, self.unknown)
         t1 = wallclock.perf_counter()
         self.iterations, self.residual = self.poisson.solve(
@@ -223,6 +214,38 @@ class OriginalMethod(Method):
         t2 = wallclock.perf_counter()
         timers["pressure_assembly"] += t1 - t0
         timers["pressure_solve"] += t2 - t1
+
+    def mark_unknowns(self):
+        """The unknowns of eq. (6) in ``unknown``: the free surface of Koshizuka & Oka (1996),
+        Dirichlet where ``n_i < beta n0`` (:func:`solver.pressure.free_surface`).  Returns the
+        number of free-surface particles."""
+        sim = self.sim
+        return pressure.free_surface(
+            sim.kind,
+            self.number_density,
+            sim.lattice.n0_number_density,
+            sim.config.mps.surface_beta,
+            self.unknown,
+        )
+
+    def complete_rows(self, coef):
+        """Entries the free-surface model adds to the assembled rows (none here: a Dirichlet
+        neighbour's entry is already on the diagonal)."""
+        return None
+
+    def fill_source(self, dt):
+        """The right-hand side of eq. (6) in ``rhs``: the scene's ``mps.source``."""
+        sim = self.sim
+        m = sim.config.mps
+        pressure.source_term(m.source)(
+            self.number_density,
+            self.unknown,
+            sim.lattice.n0_number_density,
+            sim.density,
+            dt,
+            m.relaxation,
+            self.rhs,
+        )
 
     def start(self, dt, timers):
         self.solve_pressure(dt, timers)
@@ -284,7 +307,9 @@ class OriginalMethod(Method):
             dt,
             self.scratch,
             self.symmetric_gradient(),
+            self.space_potential_gradient(),
         )
+        self.after_correction(dt)
         tank = sim.config.tank
         beyond, depth = walls.wall_surface(
             sim.position,
@@ -302,6 +327,16 @@ class OriginalMethod(Method):
         timers["explicit"] += (t1 - t0) + (t4 - t3)
         timers["neighbours"] += t2 - t1
         return vmax
+
+    def space_potential_gradient(self):
+        """Whether eq. (7) adds the space potential particle's term (:func:`solver.mps.correct`;
+        the stabilised method's ``stabilised.free_surface: space_potential``)."""
+        return False
+
+    def after_correction(self, dt):
+        """A correction of the particles after eq. (7) (none here; the stabilised method's
+        dynamic stabilisation)."""
+        return None
 
     def symmetric_gradient(self):
         """Whether eq. (7) takes the pairwise-antisymmetric gradient (the stabilised method) instead

@@ -25,12 +25,17 @@ higher-order Laplacian of Khayyer & Gotoh (2010), normalised on the initial latt
 stabilised.md, "Higher-order Laplacian"); the default ``standard`` is eq. (3).
 """
 
+from solver import mps, pressure
 from solver.geometry import higher_order_laplacian_coefficient
 from solver.methods.original import OriginalMethod
-from solver.schema import enum, mapping
+from solver.schema import enum, mapping, number
 
 MONAGHAN1992 = "Monaghan (1992, Annu. Rev. Astron. Astrophys. 30, 543-574)"
 KG2010 = "Khayyer & Gotoh (2010, Appl. Ocean Res. 32, 124-131)"
+KG2009 = "Khayyer & Gotoh (2009, Coast. Eng. 56, 419-440)"
+TM2010 = "Tanaka & Masunaga (2010, J. Comput. Phys. 229, 4279-4290)"
+TKG2013 = "Tsuruta, Khayyer & Gotoh (2013, Comput. Fluids 82, 158-164)"
+TKG2015 = "Tsuruta, Khayyer & Gotoh (2015, Int. J. Comput. Fluid Dyn. 29, 100-119)"
 
 STABILISED_SCHEMA = mapping(
     "Stabilised MPS step (method: stabilised).",
@@ -49,6 +54,45 @@ STABILISED_SCHEMA = mapping(
             "(solver.geometry.higher_order_laplacian_coefficient).",
             ["standard", "higher_order"],
             "standard",
+        ),
+        "free_surface": enum(
+            "Free surface of the Poisson equation: threshold, Dirichlet P = 0 where n < beta n0 "
+            "(Koshizuka & Oka 1996, mps.surface_beta); space_potential, every fluid and wall "
+            f"particle an unknown with the space potential particle of {TKG2015} in the matrix "
+            "and the gradient (solver.pressure.surface.space_potential_diagonal, "
+            "solver.operators.space_potential_gradient_at).",
+            ["threshold", "space_potential"],
+            "space_potential",
+        ),
+        "source": enum(
+            "Source of the Poisson equation: paper, eq. (6) as the original method (mps.source, "
+            f"mps.relaxation); mixed, the higher-order source of {KG2009} (the rate of the "
+            "number density, with the Laplacian's radius) plus mixed_gamma times the "
+            f"number-density deviation of eq. (6), after {TM2010} "
+            "(solver.pressure.sources.mixed_source).",
+            ["paper", "mixed"],
+            "mixed",
+        ),
+        "mixed_gamma": number(
+            "Coefficient of the number-density deviation in the mixed source (1: eq. 6 "
+            f"without relaxation); small, as in {TM2010}.",
+            minimum=0,
+            maximum=1,
+            default=0.05,
+        ),
+        "dynamic_stabilisation": number(
+            f"Coefficient of the pairwise position correction after {TKG2013} "
+            "(solver.mps.dynamic_stabilisation): the share of the overlap below "
+            "stabilisation_distance removed per step; 0 switches it off.",
+            minimum=0,
+            maximum=1,
+            default=0.2,
+        ),
+        "stabilisation_distance": number(
+            "Pairs closer than this (in l0) are pushed apart by the dynamic stabilisation.",
+            exclusiveMinimum=0,
+            maximum=1,
+            default=0.9,
         ),
     },
     default={},
@@ -73,6 +117,90 @@ class StabilisedMethod(OriginalMethod):
 
     def symmetric_gradient(self):
         return self.sim.config.stabilised.pressure_gradient == "symmetric"
+
+    def space_potential(self):
+        """Whether the free surface is that of the space potential particles (Tsuruta et al.
+        2015) instead of the threshold ``n < beta n0``."""
+        return self.sim.config.stabilised.free_surface == "space_potential"
+
+    def mark_unknowns(self):
+        if not self.space_potential():
+            return super().mark_unknowns()
+        sim = self.sim
+        return pressure.space_potential_unknowns(
+            sim.kind,
+            self.number_density,
+            sim.lattice.n0_number_density,
+            sim.config.mps.surface_beta,
+            self.unknown,
+        )
+
+    def complete_rows(self, coef):
+        """The space potential particle's diagonal entry (:func:`solver.pressure.surface.
+        space_potential_diagonal`); ``coef`` is that of the assembled rows.  Written for eq. (3)
+        (the key check refuses it with the higher-order Laplacian)."""
+        if not self.space_potential():
+            return None
+        sim = self.sim
+        lat = sim.lattice
+        pressure.space_potential_diagonal(
+            sim.position,
+            self.unknown,
+            sim.start,
+            sim.index,
+            lat.re_laplacian,
+            lat.n0_laplacian,
+            coef,
+            self.diag,
+        )
+        return None
+
+    def space_potential_gradient(self):
+        return self.space_potential() and self.symmetric_gradient()
+
+    def fill_source(self, dt):
+        """The mixed source (:func:`solver.pressure.sources.mixed_source`) or eq. (6)."""
+        sim = self.sim
+        st = sim.config.stabilised
+        if st.source != "mixed":
+            return super().fill_source(dt)
+        lat = sim.lattice
+        pressure.mixed_source(
+            sim.position,
+            sim.velocity,
+            sim.kind,
+            self.unknown,
+            sim.start,
+            sim.index,
+            lat.re_laplacian,
+            lat.n0_laplacian,
+            self.number_density,
+            lat.n0_number_density,
+            sim.density,
+            dt,
+            st.mixed_gamma,
+            self.rhs,
+        )
+        return None
+
+    def after_correction(self, dt):
+        """The dynamic stabilisation (:func:`solver.mps.dynamic_stabilisation`) when on."""
+        sim = self.sim
+        st = sim.config.stabilised
+        if st.dynamic_stabilisation <= 0.0:
+            return None
+        self.n_stabilised = mps.dynamic_stabilisation(
+            sim.position,
+            sim.velocity,
+            sim.kind,
+            sim.start,
+            sim.index,
+            st.stabilisation_distance * sim.l0,
+            st.dynamic_stabilisation,
+            dt,
+            self.scratch,
+        )
+        return None
 
     def higher_order_laplacian(self):
         return self.sim.config.stabilised.laplacian == "higher_order"

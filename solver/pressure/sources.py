@@ -1,8 +1,10 @@
 """Source terms of the pressure Poisson equation (eq. 6), chosen by name from :data:`SOURCES`.
 
-The paper's source (``"paper"``, today the only one) is the number-density deviation of eq. (6),
-``-(rho / dt^2) (n* - n0) / n0``, with the relaxation coefficient of the Koshizuka-lab sample code
-(:func:`mps_source`).
+The paper's source (``"paper"``, today the only entry of :data:`SOURCES`) is the number-density
+deviation of eq. (6), ``-(rho / dt^2) (n* - n0) / n0``, with the relaxation coefficient of the
+Koshizuka-lab sample code (:func:`mps_source`).  The stabilised method's mixed source
+(:func:`mixed_source`, ``stabilised.source: mixed``) also reads the predicted velocities, so it
+has its own signature and is not an entry there.
 
 Every entry of :data:`SOURCES` is a numba kernel called as
 
@@ -17,6 +19,9 @@ chooses it) lists the entries' names.
 import numba
 from numba import prange
 
+from solver.kinds import DUMMY
+from solver.operators import NON_DUMMY, number_density_rate_at
+
 
 @numba.njit(parallel=True, cache=True)
 def mps_source(number_density, unknown, n0, density, dt, relaxation, out):
@@ -28,6 +33,48 @@ def mps_source(number_density, unknown, n0, density, dt, relaxation, out):
     c = relaxation * density / (dt * dt * n0)
     for i in prange(number_density.shape[0]):
         out[i] = c * (number_density[i] - n0) if unknown[i] else 0.0
+
+
+@numba.njit(parallel=True, cache=True)
+def mixed_source(
+    position,
+    velocity,
+    kind,
+    unknown,
+    start,
+    index,
+    rate_radius,
+    rate_n0,
+    number_density,
+    n0,
+    density,
+    dt,
+    gamma,
+    out,
+):
+    """The mixed source of the stabilised method: a number-density rate and a small deviation.
+
+    ``rhs_i = (rho / (n0_r dt)) Dn_i/Dt + gamma (rho / dt^2) (n*_i - n0) / n0`` on the unknowns
+    (for ``-laplacian(P)``; 0 elsewhere).  The first term is the higher-order source (HS) of
+    Khayyer & Gotoh (2009, Coast. Eng. 56, 419-440), ``Dn/Dt`` of
+    :func:`solver.operators.number_density_rate_at` over the non-dummy neighbours of the
+    predicted state ``(r*, u*)``, with the kernel radius ``rate_radius`` and its lattice
+    ``rate_n0``; in the continuum limit it is ``-(rho / dt) div u*``, the velocity-divergence
+    source.  The second is eq. (6)'s number-density deviation with a small coefficient
+    ``gamma``, the mixing of Tanaka & Masunaga (2010, J. Comput. Phys. 229, 4279-4290) that
+    keeps the density from drifting (``n*`` and ``n0`` of eq. 5).
+    """
+    rate = density / (rate_n0 * dt)
+    deviation = gamma * density / (dt * dt * n0)
+    re2 = rate_radius * rate_radius
+    for i in prange(position.shape[0]):
+        if not unknown[i] or kind[i] == DUMMY:
+            out[i] = 0.0
+            continue
+        dndt = number_density_rate_at(
+            i, position, velocity, kind, NON_DUMMY, start, index, rate_radius, re2
+        )
+        out[i] = rate * dndt + deviation * (number_density[i] - n0)
 
 
 #: the source terms of eq. (6) by name (signature in the module docstring)
