@@ -51,7 +51,7 @@ def test_impact_rule_threshold_duration_and_gap():
     rule = study.metrics.impact_rule(_run(step=2.0e-3))
     assert rule["threshold"] == pytest.approx(998.0 * 9.81 * 0.093)
     assert rule["min_duration"] == pytest.approx(4.0e-3)  # twice the longest step
-    assert rule["merge_gap"] == pytest.approx(1.6365 / 8)
+    assert rule["merge_gap"] == pytest.approx(1.6365 / 4)
     assert study.metrics.impact_rule(_run(step=1.0e-4))["min_duration"] == pytest.approx(2.0e-3)
 
 

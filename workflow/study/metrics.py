@@ -184,9 +184,12 @@ def impact_rule(ds) -> dict[str, float]:
     The shortest impact lasts ``MIN_DURATION`` or twice the run's longest time step, whichever
     is longer (the probe record interpolates between steps, so a spike of one step lasts up to
     two).  A forced tank's wave reaches a wall once per forcing period, so the wet spells of
-    one impact are merged over gaps up to an eighth of the period (0.2 s for SPHERIC 10: at
-    l0 = 10 mm the 20 ms default split the second impact's tail, 36 ms after it, into an
-    impact of its own; its sensor is dry for about 1.2 s between impacts).
+    one impact are merged over gaps up to a quarter of the period (0.41 s for SPHERIC 10; its
+    sensor is dry for about 1.2 s between impacts).  At l0 = 10 mm the 20 ms default split the
+    second impact's tail, 36 ms after it, into an impact of its own; with the space potential
+    free surface of the stabilised method (issue 36) the run-up after the impact holds S1 near
+    ``rho g h`` for about 0.5 s and dips below it for up to 0.23 s (6 mm), which an eighth of
+    the period (0.2 s) still split.
 
     The threshold is the same for every method and spacing: ``rho g h``, the pressure
     of the fill depth h (910 Pa for SPHERIC 10).  A sensor at the still-water level that reads
@@ -200,7 +203,7 @@ def impact_rule(ds) -> dict[str, float]:
     rule = {"min_duration": max(impacts.MIN_DURATION, 2.0 * longest)}
     period = scene["motion"].get("period")
     if period:
-        rule["merge_gap"] = max(impacts.MERGE_GAP, float(period) / 8.0)
+        rule["merge_gap"] = max(impacts.MERGE_GAP, float(period) / 4.0)
     depth = max(block["y1"] for block in scene["fluid"]["blocks"])
     rule["threshold"] = scene["fluid"]["density"] * scene["gravity"] * depth
     return rule
