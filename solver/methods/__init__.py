@@ -3,8 +3,9 @@
 - ``original``: the original MPS method (eqs. 1-7), :mod:`solver.methods.original`;
 - ``subflow``: the paper's present method, the MPS step plus the sub-flow pressure of eqs. 8-11,
   :mod:`solver.methods.subflow`;
-- ``stabilised``: beyond the paper, the MPS step with a momentum-conserving (pairwise-
-  antisymmetric) pressure gradient, :mod:`solver.methods.stabilised`.
+- ``stabilised``: beyond the paper, a refined MPS pressure (the pairwise-antisymmetric gradient,
+  the space potential free surface, the mixed source, a dynamic stabilisation),
+  :mod:`solver.methods.stabilised`.
 
 A further method is one module with a :class:`~solver.methods.base.Method` subclass and one entry
 here; the scene schema, the memory guard, the output recorder and the study read this registry.

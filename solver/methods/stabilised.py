@@ -1,28 +1,37 @@
-"""A stabilised MPS step, beyond the paper: the original step with a momentum-conserving gradient.
+"""A stabilised MPS step, beyond the paper: a refined MPS pressure built on the original step.
 
 The step is that of :mod:`solver.methods.original` (eqs. 4-7: the explicit step, the collision
-model, the number-density source of eq. 6 with its relaxation and quasi-compressibility), except
-for the pressure gradient of eq. (7).  Eq. (1) with the neighbourhood minimum pressure (Koshizuka
-& Oka 1996) makes every pair repel, but the two forces of a pair differ (each particle has its own
-minimum), so the pressure forces do not balance and a resting lattice keeps boiling (docs/
-stabilised.md).  Here the pressure force is the pairwise-antisymmetric form
-``(d / n0) sum_j w (P_i + P_j) r_ij / |r_ij|^2`` (:func:`solver.operators.symmetric_gradient_at`;
-Monaghan 1992 for SPH): equal and opposite pair forces, repulsive for ``P >= 0`` (negative
-pressures are clipped, ``mps.clip_negative_pressure``), and the adjoint of the divergence of eq. (9)
-with the same ``n0``, so the work of the pressure on the particles is that of its divergence.
+model, eq. (6)'s Poisson equation with its quasi-compressibility, the correction of eq. 7), with
+four ingredients, each a key of the scene's ``stabilised`` section that switches it back (docs/
+stabilised.md measures each, and what switching it off does):
 
-The ingredients the issue proposed were chosen by measurement (docs/stabilised.md lists each, the
-scene and the number): the higher-order source of Khayyer & Gotoh (2009), the mixed source of
-Tanaka & Masunaga (2010) with quasi-compressibility, an exact projection with a divergence
-consistent with its gradient (``D = -G^T``), the corrected gradient of Khayyer & Gotoh (2011),
-the CMPS gradient of Khayyer & Gotoh (2008) and Fickian particle shifting (after Lind et al. 2012)
-were each tried on the still-water scene; only the antisymmetric gradient lowered the largest speed
-at no extra cost, so it is the only ingredient here, a scene parameter
-(``stabilised.pressure_gradient``) that can be switched back to eq. (1) for comparison.
+1. ``pressure_gradient: symmetric`` (issue 22): the pairwise-antisymmetric gradient
+   ``(d / n0) sum_j w (P_i + P_j) r_ij / |r_ij|^2`` (:func:`solver.operators.
+   symmetric_gradient_at`; Monaghan 1992 for SPH) instead of eq. (1) with the neighbourhood
+   minimum pressure (Koshizuka & Oka 1996), whose two pair forces differ: equal and opposite
+   pair forces, repulsive for ``P >= 0`` (negative pressures are clipped), the adjoint of the
+   divergence of eq. (9) with the same ``n0``.
+2. ``free_surface: space_potential`` (issue 36): no threshold decides the free surface; every
+   fluid and wall particle is an unknown, and one whose neighbourhood is short gets a virtual
+   neighbour of pressure 0 carrying the missing weight, in the matrix (:func:`solver.pressure.
+   surface.space_potential_diagonal`) and in the gradient (:func:`solver.operators.
+   space_potential_gradient_at`): the space potential particle of Tsuruta, Khayyer & Gotoh
+   (2015).  The pressure goes to 0 continuously as the neighbours go, instead of switching
+   between an unknown and ``P = 0`` from one step to the next.
+3. ``source: mixed`` (issue 36): the higher-order source of Khayyer & Gotoh (2009), the rate of
+   the number density at the Laplacian's radius, plus ``mixed_gamma`` times eq. (6)'s
+   number-density deviation, after Tanaka & Masunaga (2010) (:func:`solver.pressure.sources.
+   mixed_source`).  With the rate taken over the narrow gradient radius (2.1 l0) the step was
+   unstable; over the Laplacian's (4 l0) it is not (docs/stabilised.md).
+4. ``dynamic_stabilisation`` (issue 36): pairs closer than ``stabilisation_distance`` are pushed
+   apart by a share of their overlap, after Tsuruta, Khayyer & Gotoh (2013)
+   (:func:`solver.mps.dynamic_stabilisation`).
 
-``stabilised.laplacian: higher_order`` swaps the Laplacian of the Poisson matrix (eq. 3) for the
-higher-order Laplacian of Khayyer & Gotoh (2010), normalised on the initial lattice (docs/
-stabilised.md, "Higher-order Laplacian"); the default ``standard`` is eq. (3).
+``laplacian: higher_order`` swaps eq. (3) in the matrix for the higher-order Laplacian of
+Khayyer & Gotoh (2010), normalised on the initial lattice; measured and left off (docs/
+stabilised.md, "Higher-order Laplacian").  Tried and not kept (scratch code; docs/stabilised.md):
+the mixed source with the narrow divergence, the corrected and CMPS gradients (Khayyer & Gotoh
+2011, 2008), an exact projection ``D D^T`` and Fickian shifting (after Lind et al. 2012).
 """
 
 from solver import mps, pressure
