@@ -193,7 +193,12 @@ class StabilisedMethod(OriginalMethod):
         return None
 
     def after_correction(self, dt):
-        """The dynamic stabilisation (:func:`solver.mps.dynamic_stabilisation`) when on."""
+        """The dynamic stabilisation (:func:`solver.mps.dynamic_stabilisation`) when on.
+
+        It runs after eq. (7), so the largest speed that sets the next time step is that of eq.
+        (7); the velocities it changes reach the time step one step later.  Measured (5 mm dam
+        break to 0.6 s): in 209 of 1,777 steps a stabilised particle was faster than that
+        speed, by at most 5 %, so the Courant number lags by at most 5 % for one step."""
         sim = self.sim
         st = sim.config.stabilised
         if st.dynamic_stabilisation <= 0.0:

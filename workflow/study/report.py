@@ -65,8 +65,8 @@ def provenance(sha: str) -> pd.DataFrame:
 
 
 #: particle-steps/s targets at l0 = 2.5 mm on the 2-core machine (performance issue, sec. 2;
-#: the stabilised method's step may cost 1.3 original steps, issue 22, target 4)
-THROUGHPUT_TARGETS = {"original": 1.0e6, "subflow": 6.0e5, "stabilised": 1.0e6 / 1.3}
+#: the stabilised method's step may cost 1.5 original steps, issue 36, requirement 5)
+THROUGHPUT_TARGETS = {"original": 1.0e6, "subflow": 6.0e5, "stabilised": 1.0e6 / 1.5}
 
 
 def read_bench(paths) -> dict[str, pd.DataFrame]:
@@ -486,11 +486,12 @@ def build_sections(
             )
     if "stabilised" in variant["methods"]:
         summary.paragraphs.append(
-            "MISSING: the stabilised method (beyond the paper: the original step with a "
-            "momentum-conserving pressure gradient) does not reach two of the targets it was "
-            "made for: still water keeps moving faster than 0.02 sqrt(g H) = 0.034 m/s after "
-            "1 s, and the noise of its dam-break pressure is more than 1/3 of the original "
-            "method's. Measurements and the candidates tried: docs/stabilised.md."
+            "MISSING: the stabilised method (beyond the paper: a refined MPS pressure, the "
+            "symmetric gradient, the space potential free surface, the mixed source and a "
+            "dynamic stabilisation) does not reach two of the targets it was made for: still "
+            "water keeps moving faster than 0.02 sqrt(g H) = 0.034 m/s after 1 s, and the "
+            "noise of its dam-break pressure is more than 1/3 of the original method's. "
+            "Measurements, the ablation and the candidates tried: docs/stabilised.md."
         )
     bad = runs[~runs["stable"].astype(bool)]
     if len(bad):
