@@ -7,8 +7,9 @@ baseline ensembles.
 For every (case, method, spacing) of the regression variants in workflow/config/config.yaml it
 builds the scene as the study does, computes the fingerprint without the new keys (which must
 be one stored in data/baselines/statistics.csv: the baseline was made from that scene) and with
-them, and rewrites the stored fingerprint.  A stored group that no scene reproduces is an error,
-and the file is left as it was.
+them, and rewrites the stored fingerprint; a group already at the fingerprint with the keys (remade
+after the change) is kept.  A stored group that no scene reproduces is an error, and the file
+is left as it was.
 """
 
 import sys
@@ -47,9 +48,10 @@ def main(keys):
                 old = scene
                 for key in keys:
                     old = _without(old, key)
-                mapping[(name, method, str(l0_mm), scene_fingerprint(old))] = scene_fingerprint(
-                    scene
-                )
+                current = scene_fingerprint(scene)
+                mapping[(name, method, str(l0_mm), scene_fingerprint(old))] = current
+                # a group remade with the new keys already has its new fingerprint: kept
+                mapping[(name, method, str(l0_mm), current)] = current
     table = pd.read_csv(BASELINES, dtype=str, keep_default_na=False)
     new = []
     for row in table.itertuples(index=False):
