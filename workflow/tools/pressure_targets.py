@@ -5,6 +5,7 @@
     python workflow/tools/pressure_targets.py impacts  --spacings 8 6 4 [--members N] [--face D]
     python workflow/tools/pressure_targets.py measured --spacings 6 5 [--members N]
     python workflow/tools/pressure_targets.py reanalyse --out DIR    # the impacts of stored runs
+    python workflow/tools/pressure_targets.py guards --out DIR       # what the guards did in them
 
 Every run is ``method: stabilised`` with the ``--set`` overrides (the ablation switches one key);
 member 0 is the exact lattice, member k a 1e-6 l0 start perturbation with seed k, as in the
@@ -131,7 +132,7 @@ def dambreak_member(args):
     )
 
 
-def _impacts(ds, variable):
+def _impacts(ds, variable, rate=None):
     """Peak (Pa) and impulse (Pa s) of impacts 1-4 of S1, one per roll cycle.
 
     The study's rule (``study.metrics.impact_rule``) finds the impacts in time order; here each
@@ -149,7 +150,10 @@ def _impacts(ds, variable):
     period = float(motion["period"])
     low = float(motion["phase_time"]) + period / 4.0
     series = ds[variable].sel({"probe" if variable == "pressure" else "sensor": "S1"})
-    table = impacts.find_impacts(ds.time.values, series.values, 40, **impact_rule(ds))
+    rule = impact_rule(ds)
+    if rate is not None:
+        rule["rate"] = rate
+    table = impacts.find_impacts(ds.time.values, series.values, 40, **rule)
     table = table.dropna(subset=["peak_time"])
     cycle = np.floor((table["peak_time"].to_numpy() - low) / period + 0.5).astype(int)
     peak, impulse, when = [], [], []
@@ -183,6 +187,8 @@ def _impact_row(ds, l0_mm, k, face, wall):
     )
     if "sensor_pressure" in ds:
         row["face_peak_pa"], row["face_impulse_pa_s"], _ = _impacts(ds, "sensor_pressure")
+        # the same face sampled by a 1 kHz sensor (1 ms bin means): an alternative sensor model
+        row["face_peak_1khz_pa"], _, _ = _impacts(ds, "sensor_pressure", rate=1e3)
     return row
 
 
@@ -254,6 +260,28 @@ def measured_member(args):
     )
 
 
+def guards_file(path):
+    """What the guards did in a stored run: status, removed, speed-capped and wall-corrected
+    particles, the deepest wall penetration, the time step and the largest speed."""
+    import xarray as xr
+
+    with xr.open_dataset(path) as ds:
+        return dict(
+            command="guards",
+            file=Path(path).name,
+            status=ds.attrs["status"],
+            steps=int(ds.attrs["steps"]),
+            removed=int(ds.removed_particles.max()),
+            speed_limited=int(ds.speed_limited_particles.max()),
+            wall_corrected=int(ds.wall_corrected_particles.max()),
+            wall_penetration_m=float(ds.wall_penetration.max()),
+            dt_min_s=float(ds.dt.min()),
+            dt_median_s=float(ds.dt.median()),
+            max_speed=float(ds.max_speed.max()),
+            max_speed_p99=float(np.percentile(ds.max_speed, 99)),
+        )
+
+
 def _median_change(rows, key, impacts=(2, 3, 4)):
     """Ensemble median of ``key`` per impact and spacing, and its change between the two
     finest spacings (relative to the finest)."""
@@ -272,7 +300,7 @@ def _median_change(rows, key, impacts=(2, 3, 4)):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "command", choices=["still", "dambreak", "impacts", "measured", "reanalyse"]
+        "command", choices=["still", "dambreak", "impacts", "measured", "reanalyse", "guards"]
     )
     parser.add_argument("--members", type=int, default=3)
     parser.add_argument("--spacings", type=float, nargs="*", default=[6.0])
@@ -294,6 +322,8 @@ def main(argv=None):
         func = impacts_member
     elif args.command == "reanalyse":
         work, func = sorted(str(p) for p in out.glob("spheric10_*.nc")), reanalyse_file
+    elif args.command == "guards":
+        work, func = sorted(str(p) for p in out.glob("*.nc")), guards_file
     else:
         work = [(s, k, args.sets, str(out)) for s in args.spacings for k in members]
         func = measured_member
@@ -309,7 +339,7 @@ def main(argv=None):
     summary = {"command": args.command, "summary": True, "sets": args.sets}
     if args.command in ("impacts", "reanalyse"):
         ok = [r for r in rows if r["status"] == "completed" and "face_peak_pa" in r]
-        for key in ("impulse_pa_s", "peak_pa", "face_peak_pa"):
+        for key in ("impulse_pa_s", "peak_pa", "face_peak_pa", "face_peak_1khz_pa"):
             summary[key] = _median_change(ok, key)
     line = json.dumps(summary)
     print(line)
