@@ -447,7 +447,20 @@ def space_potential_gradient_at(i, position, start, index, re, re2, n0, phi):
 
 @numba.njit(inline="always")
 def poisson_row_at(
-    i, position, kind, unknown, start, index, re, re2, coef, shift, col, val, higher_order=False
+    i,
+    position,
+    kind,
+    unknown,
+    start,
+    index,
+    re,
+    re2,
+    coef,
+    shift,
+    col,
+    val,
+    higher_order=False,
+    missing_n0=0.0,
 ):
     """Row ``i`` of ``-lap P + shift P`` with the Laplacian of eq. (3) as a matrix.
 
@@ -462,21 +475,39 @@ def poisson_row_at(
     lambda), with ``coef = C (5 - d) re / n0``
     (:func:`solver.geometry.higher_order_laplacian_coefficient`): the pair entry is ``coef /
     r^3`` in place of ``coef w``, over the same neighbours (non-dummy, ``0 < r < re``).
+
+    ``missing_n0 > 0`` (eq. 3 only): the space potential particle of Tsuruta, Khayyer & Gotoh
+    (2015, Int. J. Comput. Fluid Dyn. 29, 100-119).  A neighbour of pressure 0 and weight ``w``
+    adds ``coef w`` to the diagonal and nothing else; the virtual particle of row ``i`` carries
+    the weight its neighbourhood misses, ``missing_n0 - n_i`` with ``n_i`` the number density
+    (eq. 5) of this kernel over every neighbour within ``re``, dummies included (so that walls
+    count as full): ``diag += coef max(missing_n0 - n_i, 0)``.  The missing part of the support
+    is read as fluid at ``P = 0``; the entry vanishes in a full neighbourhood and grows
+    continuously as it empties.
     """
     xi = position[i, 0]
     yi = position[i, 1]
     d = shift
     m = start[i]
+    missing = missing_n0 > 0.0
+    n = 0.0
     for k in range(start[i], start[i + 1]):
         j = index[k]
-        if kind[j] == DUMMY:
+        dummy = kind[j] == DUMMY
+        if dummy and not missing:
             continue
         dx = position[j, 0] - xi
         dy = position[j, 1] - yi
         r2 = dx * dx + dy * dy
         if r2 >= re2 or r2 <= 0.0:  # weight(r, re) == 0
             continue
-        if higher_order:
+        if missing:
+            w = weight_within(np.sqrt(r2), re)
+            n += w
+            if dummy:
+                continue
+            a = coef * w
+        elif higher_order:
             a = coef / (r2 * np.sqrt(r2))
         else:
             a = coef * weight_within(np.sqrt(r2), re)
@@ -485,6 +516,8 @@ def poisson_row_at(
             col[m] = j
             val[m] = -a
             m += 1
+    if missing and n < missing_n0:
+        d += coef * (missing_n0 - n)
     return d, m - start[i]
 
 

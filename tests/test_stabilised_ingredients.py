@@ -4,7 +4,7 @@
   :func:`solver.operators.number_density_rate_at`, and the mixed source built on it
   (:func:`solver.pressure.sources.mixed_source`);
 - the space potential particle of Tsuruta, Khayyer & Gotoh (2015): its matrix entry
-  (:func:`solver.pressure.surface.space_potential_diagonal`) and its gradient term
+  (``missing_n0`` of :func:`solver.operators.poisson_row_at`) and its gradient term
   (:func:`solver.operators.space_potential_gradient_at`);
 - the dynamic stabilisation after Tsuruta, Khayyer & Gotoh (2013),
   :func:`solver.mps.dynamic_stabilisation`;
@@ -136,19 +136,33 @@ def _half_lattice(rows=12, columns=16, dummy_rows=0):
 
 
 def test_space_potential_entry_is_the_missing_weight():
-    """diag += coef (n0 - n_i) with n_i over every neighbour (dummies too), 0 when full."""
+    """diag += coef (n0 - n_i) with n_i over every neighbour (dummies too), 0 when full; the
+    off-diagonal entries are those of eq. (3)."""
     position, kind, start, index = _half_lattice(dummy_rows=5)
     n = len(position)
-    _, n0 = RE_LAP, _lattice_sum(RE_LAP, lambda r: RE_LAP / r - 1.0)
+    n0 = _lattice_sum(RE_LAP, lambda r: RE_LAP / r - 1.0)
     unknown = kind != DUMMY
-    diag = np.zeros(n)
     coef = 3.0
-    pressure.space_potential_diagonal(position, unknown, start, index, RE_LAP, n0, coef, diag)
+
+    def rows(missing_n0):
+        diag, length = np.zeros(n), np.zeros(n, np.int64)
+        col, val = np.zeros(len(index), np.int32), np.zeros(len(index))
+        pressure.assemble_poisson(
+            position, kind, unknown, start, index, RE_LAP, coef, 0.0, diag, length, col, val,
+            False, missing_n0,
+        )  # fmt: skip
+        return diag, length, col, val
+
+    plain, with_spp = rows(0.0), rows(n0)
+    assert np.array_equal(plain[1], with_spp[1])
+    for a, b in zip(plain[2:], with_spp[2:], strict=True):
+        assert np.array_equal(a, b)
+    diag = with_spp[0] - plain[0]
     density = np.zeros(n)
     everyone = np.ones(n, bool)
     operators.number_density(position, everyone, start, index, RE_LAP, density)
     expected = np.where(unknown, coef * np.maximum(n0 - density, 0.0), 0.0)
-    assert np.allclose(diag, expected, rtol=1e-12, atol=1e-12)
+    assert np.allclose(diag, expected, rtol=1e-10, atol=1e-9)
     x, y = position[:, 0], position[:, 1]
     middle = np.abs(x - 8.5 * L0) < 1e-9
     top = middle & (np.abs(y - 11.5 * L0) < 1e-9)
@@ -161,8 +175,8 @@ def test_space_potential_entry_is_the_missing_weight():
     # the entry falls to 0 row by row below the surface (rows deeper than re: 0 to round-off)
     column = np.flatnonzero(middle & unknown)
     column = column[np.argsort(-y[column])]
-    assert np.all(np.diff(diag[column]) <= 1e-12)
-    assert np.abs(diag[column][4:]).max() < 1e-9 * coef * n0  # round-off of the sums
+    assert np.all(np.diff(diag[column]) <= 1e-9)
+    assert np.abs(diag[column][4:]).max() < 1e-9 * coef * n0
 
 
 def test_space_potential_gradient_term():

@@ -197,8 +197,8 @@ class OriginalMethod(Method):
             self.col,
             self.val,
             higher_order,
+            self.missing_weight_n0(),
         )
-        self.complete_rows(coef)
         if shift == 0.0:
             pressure.pin_isolated_groups(
                 self.unknown, self.diag, sim.start, self.row_len, self.col, self.val
@@ -228,10 +228,11 @@ class OriginalMethod(Method):
             self.unknown,
         )
 
-    def complete_rows(self, coef):
-        """Entries the free-surface model adds to the assembled rows (none here: a Dirichlet
-        neighbour's entry is already on the diagonal)."""
-        return None
+    def missing_weight_n0(self):
+        """``missing_n0`` of :func:`solver.pressure.assemble_poisson`: 0, no space potential
+        particles (a Dirichlet neighbour's entry is already on the diagonal); the stabilised
+        method's ``free_surface: space_potential`` gives the Laplacian's ``n0``."""
+        return 0.0
 
     def fill_source(self, dt):
         """The right-hand side of eq. (6) in ``rhs``: the scene's ``mps.source``."""

@@ -13,8 +13,8 @@ stabilised.md measures each, and what switching it off does):
    divergence of eq. (9) with the same ``n0``.
 2. ``free_surface: space_potential`` (issue 36): no threshold decides the free surface; every
    fluid and wall particle is an unknown, and one whose neighbourhood is short gets a virtual
-   neighbour of pressure 0 carrying the missing weight, in the matrix (:func:`solver.pressure.
-   surface.space_potential_diagonal`) and in the gradient (:func:`solver.operators.
+   neighbour of pressure 0 carrying the missing weight, in the matrix (``missing_n0`` of
+   :func:`solver.operators.poisson_row_at`) and in the gradient (:func:`solver.operators.
    space_potential_gradient_at`): the space potential particle of Tsuruta, Khayyer & Gotoh
    (2015).  The pressure goes to 0 continuously as the neighbours go, instead of switching
    between an unknown and ``P = 0`` from one step to the next.
@@ -68,7 +68,7 @@ STABILISED_SCHEMA = mapping(
             "Free surface of the Poisson equation: threshold, Dirichlet P = 0 where n < beta n0 "
             "(Koshizuka & Oka 1996, mps.surface_beta); space_potential, every fluid and wall "
             f"particle an unknown with the space potential particle of {TKG2015} in the matrix "
-            "and the gradient (solver.pressure.surface.space_potential_diagonal, "
+            "and the gradient (missing_n0 of solver.operators.poisson_row_at, "
             "solver.operators.space_potential_gradient_at).",
             ["threshold", "space_potential"],
             "space_potential",
@@ -114,8 +114,12 @@ class StabilisedMethod(OriginalMethod):
     name = "stabilised"
     label = "stabilised MPS"
     schema_pieces = {**OriginalMethod.schema_pieces, "stabilised": STABILISED_SCHEMA}
-    # the same arrays as the original method; the gradient loop costs the same
+    # the same arrays as the original method
     bytes_per_particle = OriginalMethod.bytes_per_particle
+    # python -m solver bench --quick --threads 1 --interleave (docs/stabilised.md, target 5):
+    # 1.36-1.52 original particle-steps (the rate source and the stabilisation are a neighbour
+    # pass each, the space potential entry rides on the matrix assembly)
+    relative_step_cost = 1.45
 
     def __init__(self, sim):
         super().__init__(sim)
@@ -144,25 +148,11 @@ class StabilisedMethod(OriginalMethod):
             self.unknown,
         )
 
-    def complete_rows(self, coef):
-        """The space potential particle's diagonal entry (:func:`solver.pressure.surface.
-        space_potential_diagonal`); ``coef`` is that of the assembled rows.  Written for eq. (3)
+    def missing_weight_n0(self):
+        """The space potential particle's entry of each Poisson row (``missing_n0`` of
+        :func:`solver.operators.poisson_row_at`): the Laplacian's ``n0``.  Written for eq. (3)
         (the key check refuses it with the higher-order Laplacian)."""
-        if not self.space_potential():
-            return None
-        sim = self.sim
-        lat = sim.lattice
-        pressure.space_potential_diagonal(
-            sim.position,
-            self.unknown,
-            sim.start,
-            sim.index,
-            lat.re_laplacian,
-            lat.n0_laplacian,
-            coef,
-            self.diag,
-        )
-        return None
+        return self.sim.lattice.n0_laplacian if self.space_potential() else 0.0
 
     def space_potential_gradient(self):
         return self.space_potential() and self.symmetric_gradient()

@@ -38,7 +38,6 @@ from solver.pressure.poisson import (
 from solver.pressure.sources import SOURCE_SCHEMA, SOURCES, mixed_source, mps_source, source_term
 from solver.pressure.surface import (
     free_surface,
-    space_potential_diagonal,
     space_potential_unknowns,
 )
 
@@ -66,6 +65,5 @@ __all__ = [
     "pcg_sgs",
     "pin_isolated_groups",
     "source_term",
-    "space_potential_diagonal",
     "space_potential_unknowns",
 ]

@@ -45,12 +45,15 @@ def assemble_poisson(
     col,
     val,
     higher_order=False,
+    missing_n0=0.0,
 ):
     """CSR rows of ``-laplacian(P) + shift * P`` (eq. 3) for the unknowns; identity elsewhere.
 
     Each row is the shared per-particle kernel :func:`solver.operators.poisson_row_at`;
     ``higher_order`` takes the higher-order Laplacian of Khayyer & Gotoh (2010) there (``coef =
-    C (5 - d) re / n0``, :func:`solver.geometry.higher_order_laplacian_coefficient`).
+    C (5 - d) re / n0``, :func:`solver.geometry.higher_order_laplacian_coefficient`);
+    ``missing_n0 > 0`` adds the space potential particle's entry there (the free surface of the
+    stabilised method, ``n0`` of the Laplacian's radius).
 
     ``col``/``val`` have the capacity of the neighbour list: row ``i`` uses the slots
     ``start[i] .. start[i] + row_len[i]``.
@@ -75,6 +78,7 @@ def assemble_poisson(
             col,
             val,
             higher_order,
+            missing_n0,
         )
 
 
