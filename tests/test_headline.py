@@ -236,3 +236,31 @@ def test_rolling_impacts_against_the_measured_repetitions():
     assert "medians of 2 members" in sentence and "102 measured repetitions" in sentence
     factors = headline.peak_factors(comparison)
     assert factors["stabilised"] == pytest.approx(1.0) and factors["original"] > 1.0
+
+
+def test_rolling_sentence_with_an_impact_no_member_has():
+    """An impact without a finite peak (no wet spell above the threshold in that roll) reads
+    'none' and does not count as a member of zero: the sentence keeps 'medians of 2 members'."""
+    rows = []
+    for member in (0, 1):
+        for impact, peak in ((1, 3632.75), (2, math.nan)):
+            rows.append(
+                {
+                    "case": "spheric10",
+                    "method": "stabilised",
+                    "l0_mm": 10.0,
+                    "fingerprint": "x",
+                    "member": member,
+                    "completed": True,
+                    "statistic": f"impact{impact}_pressure",
+                    "value": peak,
+                }
+            )
+    tables = {**_tables(), "members": pd.DataFrame(rows)}
+    variant = {
+        **VARIANT,
+        "cases": {"spheric10": {"scene": "spheric10_lateral_water", "kind": "rolling"}},
+    }
+    (sentence,) = headline._rolling_sentences(tables, variant)
+    assert "3.6 / none kPa for the stabilised method (ratio 1.00 / -)" in sentence
+    assert "medians of 2 members" in sentence and "0 members" not in sentence

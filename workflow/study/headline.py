@@ -570,10 +570,14 @@ def _rolling_sentences(tables, variant) -> list[str]:
         mine = sub[sub["method"] == method].sort_values("impact")
         if not len(mine):
             continue
-        medians = " / ".join(f"{v / 1000:.1f}" for v in mine["sim_peak_median_pa"])
-        ratios = " / ".join(f"{v:.2f}" for v in mine["median_ratio"])
+        medians = " / ".join(
+            f"{v / 1000:.1f}" if np.isfinite(v) else "none" for v in mine["sim_peak_median_pa"]
+        )
+        ratios = " / ".join(f"{v:.2f}" if np.isfinite(v) else "-" for v in mine["median_ratio"])
         parts.append(f"{medians} kPa for {METHOD_NAME[method]} (ratio {ratios})")
-    n = int(sub["members"].min())
+    # an impact no member has (no wet spell above the threshold in that roll) counts no members
+    found = sub.loc[sub["members"] > 0, "members"]
+    n = int(found.min()) if len(found) else 0
     realization = "one realization" if n == 1 else f"medians of {n} members"
     return [
         f"Rolling tank (SPHERIC test 10, lateral impact, sensor S1, l0 = {finest:g} mm, "
