@@ -1,0 +1,194 @@
+"""Distributions of impact loads: maximum-likelihood fits with bootstrap intervals, a goodness of
+fit valid with fitted parameters, and return levels (issue 37, part 2).
+
+Sloshing assessment reads a design load from a fitted distribution of many impact peaks, not
+from one peak. Pure functions over arrays (no files):
+
+- :func:`fit` fits one family of :data:`FAMILIES` to a sample by maximum likelihood
+  (``scipy.stats``), with confidence intervals of the parameters from a seeded nonparametric
+  bootstrap (the sample resampled with replacement and refitted; percentile intervals), and the
+  Anderson-Darling statistic with its p-value from a parametric bootstrap (samples drawn from
+  the fitted distribution and refitted, so the p-value accounts for the fitted parameters:
+  Stephens 1974, J. Am. Stat. Assoc. 69, 730-737; the tabulated critical values of the plain
+  test assume known parameters and are too lenient).
+- :func:`return_level` gives the level exceeded with a given probability and its interval from
+  the bootstrap fits.
+
+Families (``scipy.stats`` names and parameterisations):
+
+- ``weibull3``: three-parameter Weibull ``weibull_min(c, loc, scale)``;
+- ``gev``: generalised extreme value ``genextreme(c, loc, scale)``; scipy's ``c`` is minus the
+  usual shape ``xi`` (``c > 0``: bounded upper tail);
+- ``gumbel``: ``gumbel_r(loc, scale)``;
+- ``gpd``: generalised Pareto of the exceedances over a ``threshold``,
+  ``genpareto(c, loc=threshold, scale)`` with the location fixed at the threshold (peaks over
+  threshold: only the sample values above it are fitted);
+- ``lognormal``: ``lognorm(s, loc=0, scale)`` (location fixed at 0: a load is positive);
+- ``normal``: ``norm(loc, scale)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy import stats
+
+#: family -> (scipy distribution, names of the fitted parameters in scipy's order, fixed keys)
+FAMILIES = {
+    "weibull3": (stats.weibull_min, ("shape", "location", "scale"), ()),
+    "gev": (stats.genextreme, ("shape", "location", "scale"), ()),
+    "gumbel": (stats.gumbel_r, ("location", "scale"), ()),
+    "gpd": (stats.genpareto, ("shape", "scale"), ("loc",)),
+    "lognormal": (stats.lognorm, ("shape", "scale"), ("loc",)),
+    "normal": (stats.norm, ("location", "scale"), ()),
+}
+
+
+@dataclass(frozen=True)
+class Fit:
+    """A fitted family: its parameters (scipy's order, :data:`FAMILIES`), their percentile
+    intervals at ``confidence``, the bootstrap parameter sets behind them, the sample size, the
+    threshold (``gpd``; None otherwise), the maximised log-likelihood and the Anderson-Darling
+    statistic with its parametric-bootstrap p-value."""
+
+    family: str
+    parameters: dict[str, float]
+    intervals: dict[str, tuple[float, float]]
+    confidence: float
+    n: int
+    threshold: float | None
+    log_likelihood: float
+    ad_statistic: float
+    ad_p_value: float
+    bootstrap: np.ndarray  # (B, parameters) of the bootstrap refits
+
+    def frozen(self, parameters=None):
+        """The scipy distribution with these (default: the fitted) parameters."""
+        values = list(self.parameters.values()) if parameters is None else list(parameters)
+        return _frozen(self.family, np.asarray(values, float), self.threshold)
+
+
+def _sample(sample: ArrayLike) -> np.ndarray:
+    x = np.asarray(sample, dtype=float).ravel()
+    if x.size < 5:
+        raise ValueError(f"a fit needs at least 5 values, got {x.size}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("the sample has values that are not finite")
+    return x
+
+
+def _mle(family: str, x: np.ndarray, threshold: float | None) -> np.ndarray:
+    """Maximum-likelihood parameters of ``family`` for ``x`` (scipy's order, free ones only)."""
+    dist, names, fixed = FAMILIES[family]
+    if family == "gpd":
+        c, _, scale = dist.fit(x, floc=threshold)
+        return np.array([c, scale])
+    if family == "lognormal":
+        s, _, scale = dist.fit(x, floc=0.0)
+        return np.array([s, scale])
+    if family == "gev":
+        # from the Gumbel fit (shape 0): scipy's default start lands in a spurious optimum
+        # (shape -5 to -7 with a scale of a few Pa on samples of genextreme(-0.1, 4000, 900))
+        loc, scale = stats.gumbel_r.fit(x)
+        return np.array(dist.fit(x, 0.0, loc=loc, scale=scale))
+    return np.array(dist.fit(x))
+
+
+def _frozen(family: str, p: np.ndarray, threshold: float | None):
+    dist = FAMILIES[family][0]
+    if family == "gpd":
+        return dist(p[0], loc=threshold, scale=p[1])
+    if family == "lognormal":
+        return dist(p[0], loc=0.0, scale=p[1])
+    return dist(*p)
+
+
+def anderson_darling(x: np.ndarray, cdf) -> float:
+    """``A^2 = -n - (1/n) sum_i (2i - 1) [ln F(x_(i)) + ln(1 - F(x_(n+1-i)))]`` of the sorted
+    sample against the CDF ``cdf`` (Anderson & Darling 1954); CDF values are clipped to
+    [1e-300, 1 - 1e-16] so that a point outside the support gives a large, finite statistic."""
+    x = np.sort(x)
+    n = x.size
+    f = np.clip(cdf(x), 1e-300, 1.0 - 1e-16)
+    i = np.arange(1, n + 1)
+    return float(-n - np.sum((2 * i - 1) * (np.log(f) + np.log1p(-f[::-1]))) / n)
+
+
+def fit(
+    sample: ArrayLike,
+    family: str,
+    confidence: float = 0.9,
+    seed: int = 0,
+    threshold: float | None = None,
+    bootstrap: int = 200,
+    gof_bootstrap: int = 200,
+) -> Fit:
+    """Fit ``family`` (:data:`FAMILIES`) to ``sample`` by maximum likelihood.
+
+    ``gpd`` needs a ``threshold``; only the values above it are fitted. ``bootstrap``
+    resamples give the percentile intervals at ``confidence``; ``gof_bootstrap`` samples of the
+    fitted distribution give the Anderson-Darling p-value ``(1 + #{A*^2 >= A^2}) / (B + 1)``.
+    Both draw from ``numpy.random.default_rng(seed)``, so a fit is reproducible bit for bit.
+    Raises ValueError for an unknown family, a bad confidence, fewer than 5 values (above the
+    threshold for ``gpd``) or values that are not finite.
+    """
+    if family not in FAMILIES:
+        raise ValueError(f"unknown family {family!r}: one of {', '.join(FAMILIES)}")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
+    x = _sample(sample)
+    if family == "gpd":
+        if threshold is None or not math.isfinite(threshold):
+            raise ValueError("the gpd family needs a finite threshold")
+        x = _sample(x[x > threshold])
+    elif threshold is not None:
+        raise ValueError(f"a threshold applies to the gpd family only, not {family!r}")
+    names = FAMILIES[family][1]
+    rng = np.random.default_rng(seed)
+    p = _mle(family, x, threshold)
+    frozen = _frozen(family, p, threshold)
+    log_likelihood = float(np.sum(frozen.logpdf(x)))
+    boot = np.array([_mle(family, rng.choice(x, x.size), threshold) for _ in range(bootstrap)])
+    alpha = (1.0 - confidence) / 2.0
+    intervals = {
+        name: (float(np.quantile(boot[:, k], alpha)), float(np.quantile(boot[:, k], 1 - alpha)))
+        for k, name in enumerate(names)
+    }
+    a2 = anderson_darling(x, frozen.cdf)
+    exceed = 0
+    for _ in range(gof_bootstrap):
+        y = frozen.rvs(size=x.size, random_state=rng)
+        q = _mle(family, y, threshold)
+        exceed += anderson_darling(y, _frozen(family, q, threshold).cdf) >= a2
+    return Fit(
+        family=family,
+        parameters={name: float(v) for name, v in zip(names, p, strict=True)},
+        intervals=intervals,
+        confidence=float(confidence),
+        n=int(x.size),
+        threshold=None if threshold is None else float(threshold),
+        log_likelihood=log_likelihood,
+        ad_statistic=a2,
+        ad_p_value=(1 + exceed) / (gof_bootstrap + 1),
+        bootstrap=boot,
+    )
+
+
+def return_level(result: Fit, exceedance_probability: float) -> tuple[float, tuple[float, float]]:
+    """The level ``x_p`` with ``P(X > x_p) = exceedance_probability`` under the fit, and its
+    interval at the fit's confidence (the same quantile of every bootstrap refit, percentile
+    interval). For ``gpd`` the probability is that of an exceedance of the threshold (a peak
+    over it), not of any impact."""
+    p = float(exceedance_probability)
+    if not 0.0 < p < 1.0:
+        raise ValueError(f"exceedance_probability must be in (0, 1), got {p!r}")
+    level = float(result.frozen().isf(p))
+    boot = np.array([_frozen(result.family, q, result.threshold).isf(p) for q in result.bootstrap])
+    boot = boot[np.isfinite(boot)]
+    alpha = (1.0 - result.confidence) / 2.0
+    if boot.size == 0:
+        return level, (math.nan, math.nan)
+    return level, (float(np.quantile(boot, alpha)), float(np.quantile(boot, 1 - alpha)))

@@ -1,0 +1,125 @@
+"""Load distributions (solver.analysis.loads): fits of seeded synthetic samples, return levels
+against closed forms, the goodness of fit with fitted parameters, and the input checks."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from solver.analysis import loads
+
+N = 300
+B = 60  # bootstrap sizes of the fast tier (the intervals are coarse, the tests are not)
+
+TRUE = {
+    "normal": (stats.norm(5000.0, 800.0), {"location": 5000.0, "scale": 800.0}),
+    "lognormal": (stats.lognorm(0.35, 0.0, 4500.0), {"shape": 0.35, "scale": 4500.0}),
+    "gumbel": (stats.gumbel_r(4000.0, 900.0), {"location": 4000.0, "scale": 900.0}),
+    "gev": (stats.genextreme(-0.1, 4000.0, 900.0), {"shape": -0.1, "location": 4000.0,
+                                                     "scale": 900.0}),
+    "weibull3": (stats.weibull_min(1.8, 2000.0, 3000.0), {"shape": 1.8, "location": 2000.0,
+                                                         "scale": 3000.0}),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("family", sorted(TRUE))
+def test_fit_recovers_the_parameters_of_a_seeded_sample(family):
+    """The MLE property (a log-likelihood at least that of the true parameters), the true 90 %
+    quantile within 5 %, and for the two-parameter families the true parameters within their
+    bootstrap intervals widened by half their width (a 90 % interval of B = 60 refits is coarse;
+    the three-parameter shape and location trade off, so their percentile intervals can miss)."""
+    dist, true = TRUE[family]
+    x = dist.rvs(size=N, random_state=np.random.default_rng(11))
+    result = loads.fit(x, family, seed=1, bootstrap=B, gof_bootstrap=20)
+    assert result.n == N and set(result.parameters) == set(true)
+    assert result.log_likelihood >= np.sum(dist.logpdf(x)) - 1e-6
+    level, (lo, hi) = loads.return_level(result, 0.1)
+    assert level == pytest.approx(dist.isf(0.1), rel=0.05)
+    assert lo <= level <= hi
+    if len(true) == 2:
+        for name, value in true.items():
+            lo, hi = result.intervals[name]
+            width = hi - lo
+            assert lo <= result.parameters[name] <= hi
+            assert lo - 0.5 * width <= value <= hi + 0.5 * width, (name, value, lo, hi)
+    # a sample from the family itself is not rejected
+    assert result.ad_p_value > 0.05
+
+
+def test_gpd_fits_the_exceedances_over_the_threshold():
+    threshold = 3000.0
+    x = stats.genpareto(0.1, threshold, 600.0).rvs(size=N, random_state=np.random.default_rng(3))
+    below = np.full(50, 1000.0)  # below the threshold: left out of the fit
+    result = loads.fit(np.concatenate([below, x]), "gpd", threshold=threshold, bootstrap=B,
+                       gof_bootstrap=20)  # fmt: skip
+    assert result.n == N and result.threshold == threshold
+    assert result.parameters["scale"] == pytest.approx(600.0, rel=0.2)
+    assert abs(result.parameters["shape"] - 0.1) < 0.15
+
+
+def test_return_level_against_the_closed_form():
+    """Gumbel: x_p = mu - beta ln(-ln(1 - p)); normal: mu + sigma z_(1-p)."""
+    x = stats.gumbel_r(4000.0, 900.0).rvs(size=N, random_state=np.random.default_rng(5))
+    result = loads.fit(x, "gumbel", bootstrap=B, gof_bootstrap=10)
+    mu, beta = result.parameters["location"], result.parameters["scale"]
+    for p in (0.1, 0.01, 1e-3):
+        level, (lo, hi) = loads.return_level(result, p)
+        assert level == pytest.approx(mu - beta * math.log(-math.log(1.0 - p)), rel=1e-12)
+        assert lo < level < hi
+    y = stats.norm(5000.0, 800.0).rvs(size=N, random_state=np.random.default_rng(6))
+    normal = loads.fit(y, "normal", bootstrap=B, gof_bootstrap=10)
+    level, _ = loads.return_level(normal, 0.025)
+    m, s = normal.parameters["location"], normal.parameters["scale"]
+    assert level == pytest.approx(m + s * stats.norm.isf(0.025), rel=1e-12)
+    # a rarer level is higher, and its interval wider
+    (a, (a0, a1)), (b, (b0, b1)) = loads.return_level(result, 0.1), loads.return_level(result, 1e-3)
+    assert b > a and (b1 - b0) > (a1 - a0)
+
+
+def test_anderson_darling_p_value_rejects_the_wrong_family():
+    x = stats.lognorm(0.8, 0.0, 4000.0).rvs(size=N, random_state=np.random.default_rng(9))
+    wrong = loads.fit(x, "normal", bootstrap=10, gof_bootstrap=60)
+    right = loads.fit(x, "lognormal", bootstrap=10, gof_bootstrap=60)
+    assert wrong.ad_p_value < 0.05 < right.ad_p_value
+    assert wrong.ad_p_value == pytest.approx(1.0 / 61.0)  # no bootstrap sample as far off
+
+
+def test_anderson_darling_statistic_against_the_formula_for_a_known_normal():
+    x = stats.norm().rvs(size=200, random_state=np.random.default_rng(2))
+    ours = loads.anderson_darling(x, stats.norm().cdf)
+    z = np.sort(x)
+    n = z.size
+    i = np.arange(1, n + 1)
+    by_hand = -n - np.mean(
+        (2 * i - 1) * (np.log(stats.norm.cdf(z)) + np.log(stats.norm.sf(z[::-1])))
+    )
+    assert ours == pytest.approx(by_hand, rel=1e-10)
+
+
+def test_a_fit_is_reproducible_from_its_seed():
+    x = stats.gumbel_r(4000.0, 900.0).rvs(size=100, random_state=np.random.default_rng(7))
+    a = loads.fit(x, "gumbel", seed=4, bootstrap=20, gof_bootstrap=20)
+    b = loads.fit(x, "gumbel", seed=4, bootstrap=20, gof_bootstrap=20)
+    c = loads.fit(x, "gumbel", seed=5, bootstrap=20, gof_bootstrap=20)
+    assert np.array_equal(a.bootstrap, b.bootstrap) and a.ad_p_value == b.ad_p_value
+    assert not np.array_equal(a.bootstrap, c.bootstrap)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"family": "frechet"}, "unknown family"),
+        ({"family": "normal", "confidence": 1.0}, "confidence"),
+        ({"family": "gpd"}, "threshold"),
+        ({"family": "normal", "threshold": 1.0}, "gpd family only"),
+    ],
+)
+def test_bad_input_is_refused_in_one_line(kwargs, match):
+    with pytest.raises(ValueError, match=match) as error:
+        loads.fit(np.arange(10.0), **kwargs)
+    assert "\n" not in str(error.value)
+    with pytest.raises(ValueError, match="at least 5"):
+        loads.fit([1.0, 2.0], "normal")
+    with pytest.raises(ValueError, match="not finite"):
+        loads.fit([1.0, 2.0, 3.0, 4.0, math.nan], "normal")
