@@ -123,3 +123,55 @@ def test_bad_input_is_refused_in_one_line(kwargs, match):
         loads.fit([1.0, 2.0], "normal")
     with pytest.raises(ValueError, match="not finite"):
         loads.fit([1.0, 2.0, 3.0, 4.0, math.nan], "normal")
+
+
+# -- the impact table (issue 37, requirement 1) and the command --------------------------------
+def _pulse_train(starts, rise=0.010, fall=0.020, peak=5000.0, dt=1e-4, end=3.0):
+    """Triangular pulses: 0 -> peak over ``rise``, back to 0 over ``fall``."""
+    t = np.arange(0.0, end, dt)
+    p = np.zeros_like(t)
+    for t0 in starts:
+        up = (t >= t0) & (t < t0 + rise)
+        down = (t >= t0 + rise) & (t < t0 + rise + fall)
+        p = np.maximum(p, np.where(up, peak * (t - t0) / rise, 0.0))
+        p = np.maximum(p, np.where(down, peak * (1.0 - (t - t0 - rise) / fall), 0.0))
+    return t, p
+
+
+def test_impact_table_rise_time_duration_and_declustering():
+    """Four pulses, two of them 30 ms apart (touching): with a 20 ms declustering gap three
+    impacts, without one four.  Rise 10-90 % of a linear 10 ms rise: 8 ms; the impulse between
+    the 10 % crossings: 0.99 of the triangle's 75 Pa s."""
+    from solver.analysis import impacts
+
+    t, p = _pulse_train((0.5, 1.0, 1.03, 2.0))
+    merged = impacts.impact_table(t, p, threshold=500.0, merge_gap=0.02)
+    split = impacts.impact_table(t, p, threshold=500.0, merge_gap=0.0)
+    assert list(merged.columns) == impacts.IMPACT_TABLE_COLUMNS
+    assert len(merged) == 3 and len(split) == 4
+    assert merged["rise_time"].to_numpy() == pytest.approx(0.008, abs=2e-4)
+    assert split["duration"].to_numpy() == pytest.approx(0.027, abs=2e-4)
+    assert merged["duration"].iloc[1] == pytest.approx(0.057, abs=2e-4)
+    assert split["impulse"].to_numpy() == pytest.approx(0.99 * 75.0, rel=2e-3)
+    assert merged["peak_time"].to_numpy() == pytest.approx([0.51, 1.01, 2.01], abs=2e-4)
+
+
+def test_the_command_prints_the_impact_table_and_the_fits(tmp_path, capsys):
+    import xarray as xr
+
+    starts = 0.3 + 0.2 * np.arange(12)
+    t, p = _pulse_train(starts, end=3.0)
+    scale = 1.0 + 0.05 * np.random.default_rng(1).standard_normal(t.size)  # peaks that differ
+    ds = xr.Dataset(
+        {"pressure": (("time", "probe"), (p * scale)[:, None])},
+        coords={"time": t, "probe": ["S1"]},
+    )
+    path = tmp_path / "run.nc"
+    ds.to_netcdf(path)
+    assert loads.main([str(path), "--probe", "S1", "--threshold", "500", "--merge-gap", "0.02",
+                       "--families", "normal", "gumbel", "--bootstrap", "10"]) == 0  # fmt: skip
+    out = capsys.readouterr().out
+    impacts_part, fits_part = out.split("\n\n")
+    assert len(impacts_part.splitlines()) == 1 + 12
+    assert fits_part.splitlines()[0].startswith("family,n,parameters,ad_p_value")
+    assert [line.split(",")[0] for line in fits_part.splitlines()[1:]] == ["normal", "gumbel"]

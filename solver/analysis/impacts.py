@@ -291,6 +291,96 @@ def find_impacts(
     return table
 
 
+#: columns of :func:`impact_table`
+IMPACT_TABLE_COLUMNS = [
+    "impact",
+    "start",
+    "end",
+    "peak_time",
+    "peak_pressure",
+    "rise_time",
+    "duration",
+    "impulse",
+]
+
+
+def rise_time(time: ArrayLike, pressure: ArrayLike, start: float, peak_time: float) -> float:
+    """10-90 % rise time (s) of one impact of a sensor record: from the last upward crossing of
+    10 % of the peak before ``peak_time`` (searched back to ``start``) to the first crossing of
+    90 % after it, both linearly interpolated between samples.  NaN when the record does not
+    rise through both levels in [start, peak_time]."""
+    t, p = np.asarray(time, float), np.asarray(pressure, float)
+    inside = np.flatnonzero((t >= start) & (t <= peak_time))
+    if inside.size < 2:
+        return math.nan
+    peak = p[inside[-1]]
+    lo_level, hi_level = 0.1 * peak, 0.9 * peak
+    seg_t, seg_p = t[inside[0] : inside[-1] + 1], p[inside[0] : inside[-1] + 1]
+    below = np.flatnonzero(seg_p <= lo_level)
+    if below.size == 0:
+        return math.nan
+    i = below[-1]  # the last sample at or below 10 %: the rise starts after it
+    if i + 1 >= seg_p.size:
+        return math.nan
+    t10 = float(_crossings(seg_t, seg_p, lo_level, np.array([i]))[0])
+    above = np.flatnonzero(seg_p[i + 1 :] >= hi_level)
+    j = i + 1 + above[0]
+    t90 = float(_crossings(seg_t, seg_p, hi_level, np.array([j - 1]))[0])
+    return t90 - t10
+
+
+def impact_table(
+    time: ArrayLike,
+    pressure: ArrayLike,
+    threshold: float | None = None,
+    merge_gap: float = MERGE_GAP,
+    min_duration: float = MIN_DURATION,
+    *,
+    threshold_fraction: float = THRESHOLD_FRACTION,
+    rate: float = SENSOR_RATE,
+) -> pd.DataFrame:
+    """Every impact of a probe record (:data:`IMPACT_TABLE_COLUMNS`), one row each in time
+    order: the rule of :func:`find_impacts` (its keywords; ``merge_gap`` is the declustering
+    gap: impacts closer than it are one), plus the 10-90 % ``rise_time`` of the sensor record
+    before the peak (:func:`rise_time`, searched back to the end of the previous impact) and the
+    ``duration`` end - start (s).  ``attrs`` as
+    :func:`find_impacts`'s."""
+    t, p = peaks._series(time, pressure)
+    found = find_impacts(
+        t,
+        p,
+        count=1,
+        threshold=threshold,
+        merge_gap=merge_gap,
+        min_duration=min_duration,
+        threshold_fraction=threshold_fraction,
+        rate=rate,
+    )
+    every = max(int(found.attrs["impacts_in_record"]), 1)
+    table = find_impacts(
+        t,
+        p,
+        count=every,
+        threshold=threshold,
+        merge_gap=merge_gap,
+        min_duration=min_duration,
+        threshold_fraction=threshold_fraction,
+        rate=rate,
+    ).dropna(subset=["peak_time"])
+    ts, ps = sensor_record(t, p, rate)
+    # the 10 % level may lie below the threshold: the rise is looked for back to the end of the
+    # previous impact (the record's start for the first)
+    since = np.concatenate(([ts[0]], table["end"].to_numpy()[:-1]))
+    table["rise_time"] = [
+        rise_time(ts, ps, s0, row.peak_time)
+        for s0, row in zip(since, table.itertuples(index=False), strict=True)
+    ]
+    table["duration"] = table["end"] - table["start"]
+    out = table[IMPACT_TABLE_COLUMNS].reset_index(drop=True)
+    out.attrs.update(found.attrs)
+    return out
+
+
 def impact_statistics(time: ArrayLike, pressure: ArrayLike, count: int = 4, **rule) -> pd.DataFrame:
     """Run statistics (:data:`solver.analysis.statistics.RUN_STATISTIC_COLUMNS`) of the first
     ``count`` impacts of a probe record (:func:`find_impacts`; ``rule``: its keywords).

@@ -12,7 +12,9 @@ from one peak. Pure functions over arrays (no files):
   Stephens 1974, J. Am. Stat. Assoc. 69, 730-737; the tabulated critical values of the plain
   test assume known parameters and are too lenient).
 - :func:`return_level` gives the level exceeded with a given probability and its interval from
-  the bootstrap fits.
+  the bootstrap fits; :func:`fit_table` one row per family.
+- ``python -m solver.analysis.loads RUN.nc ... --probe NAME`` (:func:`main`) prints the impact
+  table of the runs (:func:`solver.analysis.impacts.impact_table`) and the fits of its peaks.
 
 Families (``scipy.stats`` names and parameterisations):
 
@@ -192,3 +194,86 @@ def return_level(result: Fit, exceedance_probability: float) -> tuple[float, tup
     if boot.size == 0:
         return level, (math.nan, math.nan)
     return level, (float(np.quantile(boot, alpha)), float(np.quantile(boot, 1 - alpha)))
+
+
+def fit_table(sample: ArrayLike, families=None, exceedance_probability=0.01, **options):
+    """One row per family (default: every family but ``gpd``): the fitted parameters, the
+    Anderson-Darling p-value and the level exceeded with ``exceedance_probability`` with its
+    interval (:func:`fit`, :func:`return_level`; ``options`` go to :func:`fit`)."""
+    import pandas as pd
+
+    rows = []
+    for family in families or [f for f in FAMILIES if f != "gpd"]:
+        result = fit(sample, family, **options)
+        level, (lo, hi) = return_level(result, exceedance_probability)
+        rows.append(
+            {
+                "family": family,
+                "n": result.n,
+                "parameters": ", ".join(f"{k} {v:.4g}" for k, v in result.parameters.items()),
+                "ad_p_value": result.ad_p_value,
+                "return_level": level,
+                "return_level_lo": lo,
+                "return_level_hi": hi,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def main(argv=None) -> int:
+    """``python -m solver.analysis.loads RUN.nc [RUN.nc ...] --probe NAME``: the impact table of
+    the probe in every run (:func:`solver.analysis.impacts.impact_table`, pooled over the runs)
+    and the fits of its peaks (:func:`fit_table`)."""
+    import argparse
+
+    import pandas as pd
+    import xarray as xr
+
+    from solver.analysis import impacts
+
+    parser = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
+    parser.add_argument("runs", nargs="+", help="run.nc files of python -m solver run")
+    parser.add_argument("--probe", required=True, help="probe (or sensor face) name")
+    parser.add_argument(
+        "--variable", default="pressure", help="pressure (default) or sensor_pressure"
+    )
+    parser.add_argument("--threshold", type=float, default=None, help="impact threshold (Pa)")
+    parser.add_argument(
+        "--merge-gap", type=float, default=impacts.MERGE_GAP, help="declustering gap (s)"
+    )
+    parser.add_argument("--families", nargs="*", default=None, choices=sorted(FAMILIES))
+    parser.add_argument("--exceedance", type=float, default=0.01)
+    parser.add_argument("--bootstrap", type=int, default=200)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    tables = []
+    for path in args.runs:
+        with xr.open_dataset(path) as ds:
+            dim = "probe" if args.variable == "pressure" else "sensor"
+            if args.variable not in ds or args.probe not in ds[dim].values:
+                parser.error(f"{path}: no {args.variable} at {dim} {args.probe!r}")
+            series = ds[args.variable].sel({dim: args.probe})
+            table = impacts.impact_table(
+                ds["time"].values, series.values, args.threshold, args.merge_gap
+            )
+        tables.append(table.assign(run=path))
+    table = pd.concat(tables, ignore_index=True)
+    print(table.to_csv(index=False, float_format="%.6g"), end="")
+    if len(table) < 5:
+        print(f"# {len(table)} impacts: too few to fit (at least 5)")
+        return 0
+    fits = fit_table(
+        table["peak_pressure"].to_numpy(),
+        args.families,
+        args.exceedance,
+        seed=args.seed,
+        bootstrap=args.bootstrap,
+        gof_bootstrap=args.bootstrap,
+    )
+    print()
+    print(fits.to_csv(index=False, float_format="%.6g"), end="")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
