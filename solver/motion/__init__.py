@@ -4,6 +4,7 @@ of the scene's ``motion`` mapping built from the kinds' parameters.
 - ``none``: the tank at rest (:mod:`solver.motion.none`);
 - ``sway``: a sine with a smooth ramp (:mod:`solver.motion.sway`);
 - ``table``: a displacement table from a CSV file (:mod:`solver.motion.table`);
+- ``irregular``: a sway drawn from a JONSWAP spectrum with a seed (:mod:`solver.motion.irregular`);
 - ``roll``: a sinusoidal roll about a fixed axis with a smooth start, and ``roll_table``: an
   angle table (:mod:`solver.motion.roll`).
 
@@ -14,6 +15,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from solver.motion.base import Motion, smoothstep
+from solver.motion.irregular import IrregularSway
 from solver.motion.none import NoMotion
 from solver.motion.roll import Roll, RollTable, Rotation
 from solver.motion.sway import Sway
@@ -22,7 +24,7 @@ from solver.schema import enum, mapping
 
 #: ``motion.kind`` -> class
 MOTIONS: dict[str, type[Motion]] = {
-    cls.kind: cls for cls in (NoMotion, Sway, TableMotion, Roll, RollTable)
+    cls.kind: cls for cls in (NoMotion, Sway, TableMotion, Roll, RollTable, IrregularSway)
 }
 
 
