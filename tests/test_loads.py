@@ -175,3 +175,32 @@ def test_the_command_prints_the_impact_table_and_the_fits(tmp_path, capsys):
     assert len(impacts_part.splitlines()) == 1 + 12
     assert fits_part.splitlines()[0].startswith("family,n,parameters,ad_p_value")
     assert [line.split(",")[0] for line in fits_part.splitlines()[1:]] == ["normal", "gumbel"]
+
+
+# -- simulated against measured (issue 37, requirement 3) ---------------------------------------
+def test_compare_samples_sees_a_shift_and_not_its_absence():
+    rng = np.random.default_rng(8)
+    measured = stats.gumbel_r(4000.0, 900.0).rvs(size=102, random_state=rng)
+    same = stats.gumbel_r(4000.0, 900.0).rvs(size=40, random_state=rng)
+    doubled = 2.0 * stats.gumbel_r(4000.0, 900.0).rvs(size=40, random_state=rng)
+    a = loads.compare_samples(same, measured)
+    b = loads.compare_samples(doubled, measured)
+    assert a["ks_p_value"] > 0.05 and a["ad_p_value"] > 0.05
+    assert a["median_ratio_lo"] < 1.0 < a["median_ratio_hi"]
+    assert b["ks_p_value"] < 1e-6 and b["ad_p_value"] <= 0.001
+    assert b["median_ratio"] == pytest.approx(2.0, rel=0.15) and b["median_ratio_lo"] > 1.5
+    with pytest.raises(ValueError, match="at least 2 simulated"):
+        loads.compare_samples([1.0], measured)
+
+
+def test_detection_power_grows_with_the_members_and_the_shift():
+    measured = stats.gumbel_r(4000.0, 900.0).rvs(size=102, random_state=np.random.default_rng(4))
+    none = loads.detection_power(measured, 10, 0.0, trials=200)
+    assert none < 0.15  # about the test's level (resampled values tie with the measured ones)
+    p = [loads.detection_power(measured, m, 0.2, trials=200) for m in (4, 16, 64)]
+    assert p[0] < p[1] < p[2] and p[2] > 0.8
+    assert loads.detection_power(measured, 16, 0.5, trials=200) > p[1]
+    few, many = loads.members_to_detect(measured, 0.2), loads.members_to_detect(measured, 0.1)
+    assert few is not None and (many is None or many > few)
+    assert loads.detection_power(measured, few, 0.2) >= 0.8
+    assert loads.detection_power(measured, few - 1, 0.2) < 0.8

@@ -13,6 +13,9 @@ from one peak. Pure functions over arrays (no files):
   test assume known parameters and are too lenient).
 - :func:`return_level` gives the level exceeded with a given probability and its interval from
   the bootstrap fits; :func:`fit_table` one row per family.
+- :func:`compare_samples` sets a simulated ensemble beside measured repetitions (two-sample
+  Anderson-Darling and KS, the ratio of medians with its interval); :func:`detection_power`
+  and :func:`members_to_detect` say how many members a comparison needs to see a shift.
 - ``python -m solver.analysis.loads RUN.nc ... --probe NAME`` (:func:`main`) prints the impact
   table of the runs (:func:`solver.analysis.impacts.impact_table`) and the fits of its peaks.
 
@@ -194,6 +197,89 @@ def return_level(result: Fit, exceedance_probability: float) -> tuple[float, tup
     if boot.size == 0:
         return level, (math.nan, math.nan)
     return level, (float(np.quantile(boot, alpha)), float(np.quantile(boot, 1 - alpha)))
+
+
+def compare_samples(
+    simulated: ArrayLike,
+    measured: ArrayLike,
+    confidence: float = 0.9,
+    seed: int = 0,
+    bootstrap=2000,
+) -> dict[str, float]:
+    """A simulated ensemble against measured repetitions of the same load: the two-sample
+    Anderson-Darling (``scipy.stats.anderson_ksamp``, its p-value capped to [0.001, 0.25] by
+    scipy) and Kolmogorov-Smirnov (``scipy.stats.ks_2samp``, exact for small samples) p-values,
+    and the ratio of the medians (simulated / measured) with a percentile interval from a seeded
+    bootstrap of both samples.  Raises ValueError for fewer than 2 simulated or 5 measured
+    values."""
+    import warnings
+
+    sim = np.asarray(simulated, float).ravel()
+    meas = np.asarray(measured, float).ravel()
+    sim, meas = sim[np.isfinite(sim)], meas[np.isfinite(meas)]
+    if sim.size < 2 or meas.size < 5:
+        raise ValueError(
+            f"a comparison needs at least 2 simulated and 5 measured values, got {sim.size} "
+            f"and {meas.size}"
+        )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the capped p-value warns
+        ad = stats.anderson_ksamp([sim, meas])
+    rng = np.random.default_rng(seed)
+    ratios = np.array(
+        [
+            np.median(rng.choice(sim, sim.size)) / np.median(rng.choice(meas, meas.size))
+            for _ in range(bootstrap)
+        ]
+    )
+    alpha = (1.0 - confidence) / 2.0
+    return {
+        "members": int(sim.size),
+        "repetitions": int(meas.size),
+        "ad_p_value": float(ad.pvalue),
+        "ks_p_value": float(stats.ks_2samp(sim, meas).pvalue),
+        "median_ratio": float(np.median(sim) / np.median(meas)),
+        "median_ratio_lo": float(np.quantile(ratios, alpha)),
+        "median_ratio_hi": float(np.quantile(ratios, 1.0 - alpha)),
+    }
+
+
+def detection_power(
+    measured: ArrayLike, members: int, shift: float, alpha: float = 0.05, trials=400, seed=0
+) -> float:
+    """The power of the two-sample KS test at level ``alpha`` to tell an ensemble of ``members``
+    values from the measured repetitions when the loads are scaled by ``1 + shift``: the
+    fraction of ``trials`` seeded draws (``members`` values resampled from the measured ones and
+    scaled) that the test rejects against the measured sample.  A resampled ensemble carries
+    the measured scatter, so this is the power for a model with the right scatter and a biased
+    median."""
+    meas = np.asarray(measured, float).ravel()
+    meas = meas[np.isfinite(meas)]
+    rng = np.random.default_rng(seed)
+    hits = 0
+    for _ in range(trials):
+        sample = rng.choice(meas, members) * (1.0 + shift)
+        hits += stats.ks_2samp(sample, meas).pvalue < alpha
+    return hits / trials
+
+
+def members_to_detect(
+    measured: ArrayLike, shift: float, power: float = 0.8, alpha: float = 0.05, seed=0
+) -> int | None:
+    """The smallest ensemble (from 2 to 200 members, doubling then bisecting) whose
+    :func:`detection_power` for ``shift`` reaches ``power``; None when 200 do not."""
+    lo, hi = 1, 2
+    while detection_power(measured, hi, shift, alpha, seed=seed) < power:
+        lo, hi = hi, hi * 2
+        if hi > 200:
+            return None if detection_power(measured, 200, shift, alpha, seed=seed) < power else 200
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if detection_power(measured, mid, shift, alpha, seed=seed) >= power:
+            hi = mid
+        else:
+            lo = mid
+    return hi
 
 
 def fit_table(sample: ArrayLike, families=None, exceedance_probability=0.01, **options):
