@@ -215,12 +215,17 @@ class OriginalMethod(Method):
         timers["pressure_assembly"] += t1 - t0
         timers["pressure_solve"] += t2 - t1
 
+    def surface_rule(self):
+        """The kernel that marks the unknowns of eq. (6), ``rule(kind, number_density, n0,
+        beta, out_unknown) -> count``: the free surface of Koshizuka & Oka (1996), Dirichlet
+        where ``n_i < beta n0`` (:func:`solver.pressure.free_surface`)."""
+        return pressure.free_surface
+
     def mark_unknowns(self):
-        """The unknowns of eq. (6) in ``unknown``: the free surface of Koshizuka & Oka (1996),
-        Dirichlet where ``n_i < beta n0`` (:func:`solver.pressure.free_surface`).  Returns the
-        number of free-surface particles."""
+        """The unknowns of eq. (6) in ``unknown`` by :meth:`surface_rule`.  Returns the number
+        of free-surface particles."""
         sim = self.sim
-        return pressure.free_surface(
+        return self.surface_rule()(
             sim.kind,
             self.number_density,
             sim.lattice.n0_number_density,

@@ -136,17 +136,12 @@ class StabilisedMethod(OriginalMethod):
         2015) instead of the threshold ``n < beta n0``."""
         return self.sim.config.stabilised.free_surface == "space_potential"
 
-    def mark_unknowns(self):
-        if not self.space_potential():
-            return super().mark_unknowns()
-        sim = self.sim
-        return pressure.space_potential_unknowns(
-            sim.kind,
-            self.number_density,
-            sim.lattice.n0_number_density,
-            sim.config.mps.surface_beta,
-            self.unknown,
-        )
+    def surface_rule(self):
+        """Every fluid and wall particle an unknown (:func:`solver.pressure.
+        space_potential_unknowns`) with the space potential surface, else the threshold."""
+        if self.space_potential():
+            return pressure.space_potential_unknowns
+        return super().surface_rule()
 
     def missing_weight_n0(self):
         """The space potential particle's entry of each Poisson row (``missing_n0`` of
