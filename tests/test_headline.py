@@ -205,28 +205,34 @@ def test_throughput_checks_at_the_target_spacing():
     )
 
 
-def test_rolling_impacts_against_the_measured_repetitions():
-    rows = []
-    for method, peaks in (("original", (2000.0, 8000.0)), ("stabilised", (3632.75, 4604.05))):
-        for member in (0, 1):
-            for impact, peak in zip((1, 2), peaks, strict=True):
-                rows.append(
-                    {
-                        "case": "spheric10",
-                        "method": method,
-                        "l0_mm": 10.0,
-                        "fingerprint": "x",
-                        "member": member,
-                        "completed": True,
-                        "statistic": f"impact{impact}_pressure",
-                        "value": peak,
-                    }
-                )
+def _rolling(peaks_by_method):
+    """Tables and a variant with one rolling case: two members per method with the given
+    impact peaks (impact 1, 2, ...)."""
+    rows = [
+        {
+            "case": "spheric10",
+            "method": method,
+            "l0_mm": 10.0,
+            "fingerprint": "x",
+            "member": member,
+            "completed": True,
+            "statistic": f"impact{impact}_pressure",
+            "value": peak,
+        }
+        for method, peaks in peaks_by_method.items()
+        for member in (0, 1)
+        for impact, peak in enumerate(peaks, start=1)
+    ]
     tables = {**_tables(), "members": pd.DataFrame(rows)}
     variant = {
         **VARIANT,
         "cases": {"spheric10": {"scene": "spheric10_lateral_water", "kind": "rolling"}},
     }
+    return tables, variant
+
+
+def test_rolling_impacts_against_the_measured_repetitions():
+    tables, variant = _rolling({"original": (2000.0, 8000.0), "stabilised": (3632.75, 4604.05)})
     comparison = headline.rolling_comparison(tables, variant)
     stabilised = comparison[comparison["method"] == "stabilised"].sort_values("impact")
     # the measured medians of impacts 1 and 2 themselves: ratio 1
@@ -241,26 +247,7 @@ def test_rolling_impacts_against_the_measured_repetitions():
 def test_rolling_sentence_with_an_impact_no_member_has():
     """An impact without a finite peak (no wet spell above the threshold in that roll) reads
     'none' and does not count as a member of zero: the sentence keeps 'medians of 2 members'."""
-    rows = []
-    for member in (0, 1):
-        for impact, peak in ((1, 3632.75), (2, math.nan)):
-            rows.append(
-                {
-                    "case": "spheric10",
-                    "method": "stabilised",
-                    "l0_mm": 10.0,
-                    "fingerprint": "x",
-                    "member": member,
-                    "completed": True,
-                    "statistic": f"impact{impact}_pressure",
-                    "value": peak,
-                }
-            )
-    tables = {**_tables(), "members": pd.DataFrame(rows)}
-    variant = {
-        **VARIANT,
-        "cases": {"spheric10": {"scene": "spheric10_lateral_water", "kind": "rolling"}},
-    }
+    tables, variant = _rolling({"stabilised": (3632.75, math.nan)})
     (sentence,) = headline._rolling_sentences(tables, variant)
     assert "3.6 / none kPa for the stabilised method (ratio 1.00 / -)" in sentence
     assert "medians of 2 members" in sentence and "0 members" not in sentence

@@ -27,8 +27,6 @@ from solver.neighbours import neighbour_list
 from solver.scene import load_scene
 from solver.schema import ConfigError
 
-EVERYONE = None
-
 
 def _lattice_sum(re, f):
     """sum_j f(r_j) over the ideal square lattice (0 < r < re), written out here."""

@@ -194,7 +194,7 @@ def _events(
 def find_impacts(
     time: ArrayLike,
     pressure: ArrayLike,
-    count: int = 4,
+    count: int | None = 4,
     threshold: float | None = None,
     merge_gap: float = MERGE_GAP,
     min_duration: float = MIN_DURATION,
@@ -205,7 +205,8 @@ def find_impacts(
     """The first ``count`` impacts of a pressure record (:data:`IMPACT_COLUMNS`).
 
     One row per impact k = 1 .. count (column ``impact``), NaN where the record holds fewer
-    impacts. The rule, on the sensor record ``(ts, ps)`` = :func:`sensor_record` at ``rate``:
+    impacts; ``count=None``: one row per impact the record has. The rule, on the sensor
+    record ``(ts, ps)`` = :func:`sensor_record` at ``rate``:
 
     1. Threshold ``p_th``: ``threshold`` (Pa) when given; otherwise
        ``max(threshold_fraction x P_ref, 4 sigma)`` with the reference
@@ -254,9 +255,8 @@ def find_impacts(
     Raises ValueError for bad input (:func:`sensor_record`) or bad parameters.
     """
     t, p = peaks._series(time, pressure)
-    if isinstance(count, bool) or int(count) != count or count < 1:
-        raise ValueError(f"count must be an integer >= 1, got {count!r}")
-    count = int(count)
+    if count is not None and (isinstance(count, bool) or int(count) != count or count < 1):
+        raise ValueError(f"count must be an integer >= 1 or None, got {count!r}")
     merge_gap = _positive("merge_gap", merge_gap, allow_zero=True)
     min_duration = _positive("min_duration", min_duration, allow_zero=True)
     ts, ps = sensor_record(t, p, rate)
@@ -271,6 +271,7 @@ def find_impacts(
         reference, level = math.nan, _positive("threshold", threshold)
         events = _events(ts, ps, level, merge_gap, min_duration)
 
+    count = len(events) if count is None else int(count)
     table = pd.DataFrame(np.nan, index=range(count), columns=IMPACT_COLUMNS)
     table["impact"] = np.arange(1, count + 1)
     for row, (start, end) in enumerate(events[:count]):
@@ -346,38 +347,27 @@ def impact_table(
     ``duration`` end - start (s).  ``attrs`` as
     :func:`find_impacts`'s."""
     t, p = peaks._series(time, pressure)
-    found = find_impacts(
+    table = find_impacts(
         t,
         p,
-        count=1,
+        count=None,
         threshold=threshold,
         merge_gap=merge_gap,
         min_duration=min_duration,
         threshold_fraction=threshold_fraction,
         rate=rate,
     )
-    every = max(int(found.attrs["impacts_in_record"]), 1)
-    table = find_impacts(
-        t,
-        p,
-        count=every,
-        threshold=threshold,
-        merge_gap=merge_gap,
-        min_duration=min_duration,
-        threshold_fraction=threshold_fraction,
-        rate=rate,
-    ).dropna(subset=["peak_time"])
     ts, ps = sensor_record(t, p, rate)
     # the 10 % level may lie below the threshold: the rise is looked for back to the end of the
     # previous impact (the record's start for the first)
-    since = np.concatenate(([ts[0]], table["end"].to_numpy()[:-1]))
+    since = np.concatenate(([ts[0]], table["end"].to_numpy()))[: len(table)]
     table["rise_time"] = [
         rise_time(ts, ps, s0, row.peak_time)
         for s0, row in zip(since, table.itertuples(index=False), strict=True)
     ]
     table["duration"] = table["end"] - table["start"]
     out = table[IMPACT_TABLE_COLUMNS].reset_index(drop=True)
-    out.attrs.update(found.attrs)
+    out.attrs.update(table.attrs)
     return out
 
 

@@ -41,14 +41,15 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import stats
 
-#: family -> (scipy distribution, names of the fitted parameters in scipy's order, fixed keys)
+#: family -> (scipy distribution, names of the fitted parameters in scipy's order; ``gpd`` and
+#: ``lognormal`` fix the location: at the threshold and at 0)
 FAMILIES = {
-    "weibull3": (stats.weibull_min, ("shape", "location", "scale"), ()),
-    "gev": (stats.genextreme, ("shape", "location", "scale"), ()),
-    "gumbel": (stats.gumbel_r, ("location", "scale"), ()),
-    "gpd": (stats.genpareto, ("shape", "scale"), ("loc",)),
-    "lognormal": (stats.lognorm, ("shape", "scale"), ("loc",)),
-    "normal": (stats.norm, ("location", "scale"), ()),
+    "weibull3": (stats.weibull_min, ("shape", "location", "scale")),
+    "gev": (stats.genextreme, ("shape", "location", "scale")),
+    "gumbel": (stats.gumbel_r, ("location", "scale")),
+    "gpd": (stats.genpareto, ("shape", "scale")),
+    "lognormal": (stats.lognorm, ("shape", "scale")),
+    "normal": (stats.norm, ("location", "scale")),
 }
 
 
@@ -87,7 +88,7 @@ def _sample(sample: ArrayLike) -> np.ndarray:
 
 def _mle(family: str, x: np.ndarray, threshold: float | None) -> np.ndarray:
     """Maximum-likelihood parameters of ``family`` for ``x`` (scipy's order, free ones only)."""
-    dist, names, fixed = FAMILIES[family]
+    dist = FAMILIES[family][0]
     if family == "gpd":
         c, _, scale = dist.fit(x, floc=threshold)
         return np.array([c, scale])

@@ -153,8 +153,7 @@ def _impacts(ds, variable, rate=None):
     rule = impact_rule(ds)
     if rate is not None:
         rule["rate"] = rate
-    table = impacts.find_impacts(ds.time.values, series.values, 40, **rule)
-    table = table.dropna(subset=["peak_time"])
+    table = impacts.find_impacts(ds.time.values, series.values, None, **rule)
     cycle = np.floor((table["peak_time"].to_numpy() - low) / period + 0.5).astype(int)
     peak, impulse, when = [], [], []
     for k in range(1, 5):
