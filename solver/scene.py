@@ -107,10 +107,20 @@ def _fail(path: str, value: Any, allowed: str) -> ConfigError:
     return ConfigError.at(WHAT, path, value, allowed)
 
 
+#: the motion keys that name a file: found next to the scene file that names them
+MOTION_FILES = ("file", "spectrum_file", "rao_file")
+
+
 def _check_semantics(scene: dict) -> None:
     length, height = scene["tank"]["length"], scene["tank"]["height"]
     l0 = scene["resolution"]["l0"]
     time = scene["time"]
+
+    if any(scene["motion"].get(key) for key in MOTION_FILES[1:]):
+        # a spectrum or RAO table is read, and refused in one line, when the scene is loaded
+        from solver.motion import make_motion
+
+        make_motion(scene["motion"], scene["gravity"])
 
     columns = {"table": ("t", "x"), "roll_table": ("t", "theta_deg")}
     if scene["motion"]["kind"] in columns:
@@ -373,9 +383,10 @@ def _read_source(source: Any) -> dict:
             f"{WHAT}: {path}: top level = {type(data).__name__} is not allowed: must be a mapping"
         )
     motion = data.get("motion")
-    if isinstance(motion, dict) and isinstance(motion.get("file"), str):
-        # a motion table is found next to the scene file that names it
-        motion["file"] = os.fspath((path.parent / motion["file"]).resolve())
+    for key in MOTION_FILES:
+        if isinstance(motion, dict) and isinstance(motion.get(key), str):
+            # a motion table is found next to the scene file that names it
+            motion[key] = os.fspath((path.parent / motion[key]).resolve())
     return data
 
 

@@ -11,12 +11,21 @@ kernels that use it.
 To add a kind: a module here with a subclass of :class:`Motion` (its ``kind``, its parameters'
 schema and :meth:`~Motion.displacement`, :meth:`~Motion.acceleration`, and
 :meth:`~Motion.body_force` if the force is not that of a translation), and an entry in
-:data:`solver.motion.MOTIONS`.
+:data:`solver.motion.MOTIONS`.  Conditions between a kind's parameters (one key refused with
+another, keys needed unless another is given) are its :attr:`Motion.rules`: the scene schema
+states them (:func:`solver.motion.motion_schema`) and :func:`solver.motion.make_motion` checks
+them again, with the same one-line :class:`solver.schema.ConfigError`.
 """
 
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 
 import numpy as np
+
+from solver.schema import ConfigError
+
+#: what the errors of a motion's parameters name (as :mod:`solver.scene` reports the scene)
+WHAT = "scene"
 
 
 def smoothstep(s):
@@ -27,6 +36,58 @@ def smoothstep(s):
     dr = np.where(inside, 30 * s**2 - 60 * s**3 + 30 * s**4, 0.0)
     ddr = np.where(inside, 60 * s - 180 * s**2 + 120 * s**3, 0.0)
     return r, dr, ddr
+
+
+@dataclass(frozen=True)
+class Rule:
+    """A condition between a kind's parameters that their own schemas cannot state.
+
+    It applies where every key of ``given`` is set and none of ``unset`` is (a key is set when
+    the scene holds it; a key with a default always is).  Then either ``key``, if set, is
+    refused with the line ``scene: motion.<key> = <value> is not allowed: must be <allowed>``,
+    or (no ``key``) every key of ``require`` must be set: ``scene: motion: missing required key
+    '<first one missing>'``.
+    """
+
+    key: str = ""
+    allowed: str = ""
+    given: tuple[str, ...] = ()
+    unset: tuple[str, ...] = ()
+    require: tuple[str, ...] = ()
+
+    def applies(self, values) -> bool:
+        """Whether ``values`` (parameter -> value, None: not set) break the rule."""
+
+        def is_set(key):
+            return values.get(key) is not None
+
+        if not all(map(is_set, self.given)) or any(map(is_set, self.unset)):
+            return False
+        return is_set(self.key) if self.key else not all(map(is_set, self.require))
+
+    def error(self, values) -> ConfigError:
+        """The one-line error of ``values`` that break the rule."""
+        if self.key:
+            path = f"motion.{self.key}"
+            return ConfigError.at(WHAT, path, values[self.key], f"must be {self.allowed}")
+        missing = next(key for key in self.require if values.get(key) is None)
+        return ConfigError(f"{WHAT}: motion: missing required key {missing!r}")
+
+    def schema(self, kind: str) -> dict:
+        """The rule as a JSON-schema branch of the scene's ``motion`` for ``kind``.  A refused
+        key gets the schema ``{"not": {}, "const": allowed}``: no value passes, and the
+        validator's line (:func:`solver.schema.describe` of it) is ``must be <allowed>``."""
+        condition: dict = {"properties": {"kind": {"const": kind}}}
+        required = [*self.given, self.key] if self.key else list(self.given)
+        if required:
+            condition["required"] = required
+        if self.unset:
+            condition["not"] = {"anyOf": [{"required": [key]} for key in self.unset]}
+        if self.key:
+            then: dict = {"properties": {self.key: {"not": {}, "const": self.allowed}}}
+        else:
+            then = {"required": list(self.require)}
+        return {"if": condition, "then": then}
 
 
 class Motion(ABC):
@@ -40,6 +101,16 @@ class Motion(ABC):
     parameters: dict[str, dict] = {}
     #: the parameters without a default
     required: tuple[str, ...] = ()
+    #: conditions between the parameters (:class:`Rule`), checked in this order
+    rules: tuple[Rule, ...] = ()
+
+    @classmethod
+    def check(cls, values):
+        """Refuse parameter values (name -> value, None: not set) that break one of
+        :attr:`rules`, with the first such rule's one-line :class:`ConfigError`."""
+        for rule in cls.rules:
+            if rule.applies(values):
+                raise rule.error(values)
 
     def __init__(self, gravity):
         self.gravity = float(gravity)
