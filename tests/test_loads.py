@@ -204,3 +204,96 @@ def test_detection_power_grows_with_the_members_and_the_shift():
     assert few is not None and (many is None or many > few)
     assert loads.detection_power(measured, few, 0.2) >= 0.8
     assert loads.detection_power(measured, few - 1, 0.2) < 0.8
+
+
+#: the least fraction of seeded samples whose 90 % interval holds the true value.  The
+#: percentile bootstrap undercovers a little at these sizes (measured over 100 samples of 200:
+#: 0.84-0.92 per parameter, the textbook 0.86 for a normal scale); 0.8 sits below that, and
+#: well above the 0.5 of an interval half as wide as it should be.
+COVERAGE_FLOOR = 0.8
+GPD_THRESHOLD = 3000.0
+COVERAGE = {
+    **{family: TRUE[family] for family in ("normal", "lognormal", "gumbel", "weibull3")},
+    "gpd": (stats.genpareto(0.1, GPD_THRESHOLD, 600.0), {"shape": 0.1, "scale": 600.0}),
+}
+
+
+def _coverage(family, samples, bootstrap, n=200):
+    """The fraction of ``samples`` seeded samples of ``n`` values whose interval holds each
+    true parameter, and the true 1 % level (``return_level``)."""
+    dist, true = COVERAGE[family]
+    threshold = GPD_THRESHOLD if family == "gpd" else None
+    hits = dict.fromkeys([*true, "return_level"], 0)
+    for k in range(samples):
+        x = dist.rvs(size=n, random_state=np.random.default_rng(100 + k))
+        result = loads.fit(
+            x, family, seed=k, threshold=threshold, bootstrap=bootstrap, gof_bootstrap=0
+        )
+        for name, value in true.items():
+            lo, hi = result.intervals[name]
+            hits[name] += lo <= value <= hi
+        _, (lo, hi) = loads.return_level(result, 0.01)
+        hits["return_level"] += lo <= dist.isf(0.01) <= hi
+    return {name: count / samples for name, count in hits.items()}
+
+
+@pytest.mark.parametrize("family", ["normal", "lognormal", "gumbel"])
+def test_intervals_hold_the_true_parameters_at_the_stated_rate(family):
+    """Over 100 seeded samples of 200 values, the 90 % bootstrap interval (200 refits) of every
+    parameter and of the 1 % level holds the true value in at least 80 % of them."""
+    rates = _coverage(family, samples=100, bootstrap=200)
+    assert min(rates.values()) >= COVERAGE_FLOOR, rates
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("family", ["weibull3", "gpd"])
+def test_intervals_of_the_iterative_families_hold_the_true_values(family):
+    """The same for the families whose fits iterate (5-9 ms each), over 60 samples and 100
+    refits: every GPD parameter and its 1 % level; of the three-parameter Weibull the shape and
+    the 1 % level.  Its location and scale trade off, and their percentile intervals undercover
+    (measured: 0.65 and 0.77; docs/loads.md): the likelihood of a Weibull location is not
+    regular for a shape below 2 (Smith 1985, Biometrika 72, 67-90)."""
+    rates = _coverage(family, samples=60, bootstrap=100)
+    if family == "weibull3":
+        rates = {name: rates[name] for name in ("shape", "return_level")}
+    assert min(rates.values()) >= COVERAGE_FLOOR, rates
+
+
+def _documented_measured_fits():
+    """The measured SPHERIC 10 fit table of docs/loads.md: (impact, family) -> (parameters,
+    AD p-value, 1 % level, its interval), as printed there (kPa to 0.1)."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "loads.md").read_text()
+    rows = {}
+    pattern = (
+        r"^\| (\d) \| (\w+) \| ([^|]+) \| ([0-9.]+) \| ([0-9.]+) kPa \(([0-9.]+)-([0-9.]+)\) \|$"
+    )
+    import re
+
+    for m in re.finditer(pattern, text, flags=re.M):
+        impact, family, parameters, p, level, lo, hi = m.groups()
+        rows[(int(impact), family)] = (parameters.strip(), float(p), *map(float, (level, lo, hi)))
+    return rows
+
+
+def test_the_command_reproduces_the_measured_spheric10_fit_table(capsys):
+    """``python -m solver.analysis.loads --measured spheric10`` (seed 0, 200 refits) prints the
+    fit table of docs/loads.md: every family of every impact, its parameters to 4 digits, its
+    AD p-value to 3 decimals and its 1 % level with the interval to 0.1 kPa."""
+    import io
+
+    import pandas as pd
+
+    documented = _documented_measured_fits()
+    assert len(documented) == 20
+    assert loads.main(["--measured", "spheric10", "--bootstrap", "200"]) == 0
+    table = pd.read_csv(io.StringIO(capsys.readouterr().out))
+    assert len(table) == 20
+    for row in table.itertuples(index=False):
+        parameters, p, level, lo, hi = documented[(row.impact, row.family)]
+        assert row.parameters == parameters
+        assert round(row.ad_p_value, 3) == pytest.approx(p, abs=1e-9)
+        for value, printed in ((row.return_level, level), (row.return_level_lo, lo),
+                               (row.return_level_hi, hi)):  # fmt: skip
+            assert round(value / 1000.0, 1) == pytest.approx(printed, abs=1e-9)

@@ -307,10 +307,32 @@ def fit_table(sample: ArrayLike, families=None, exceedance_probability=0.01, **o
     return pd.DataFrame(rows)
 
 
+def grouped_fit_table(
+    frame, group: str = "impact", value: str = "peak_pa", families=None, **options
+):
+    """:func:`fit_table` per group of a long table (default: per ``impact`` of the ``peak_pa``
+    column, the layout of :func:`solver.analysis.experiments.spheric10_measured_peaks`), with
+    the group as the first column; ``options`` go to :func:`fit_table`."""
+    import pandas as pd
+
+    parts = []
+    for key, sub in frame.groupby(group, sort=True):
+        table = fit_table(sub[value].to_numpy(float), families, **options)
+        table.insert(0, group, key)
+        parts.append(table)
+    return pd.concat(parts, ignore_index=True)
+
+
+#: the measured samples ``--measured NAME`` fits, by name: (loader in
+#: solver.analysis.experiments, its group column)
+MEASURED = {"spheric10": ("spheric10_measured_peaks", "impact")}
+
+
 def main(argv=None) -> int:
     """``python -m solver.analysis.loads RUN.nc [RUN.nc ...] --probe NAME``: the impact table of
     the probe in every run (:func:`solver.analysis.impacts.impact_table`, pooled over the runs)
-    and the fits of its peaks (:func:`fit_table`)."""
+    and the fits of its peaks (:func:`fit_table`); ``--measured spheric10``: the fits of the
+    measured SPHERIC 10 repetitions per impact (:func:`grouped_fit_table`)."""
     import argparse
 
     import pandas as pd
@@ -319,8 +341,13 @@ def main(argv=None) -> int:
     from solver.analysis import impacts
 
     parser = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
-    parser.add_argument("runs", nargs="+", help="run.nc files of python -m solver run")
-    parser.add_argument("--probe", required=True, help="probe (or sensor face) name")
+    parser.add_argument("runs", nargs="*", help="run.nc files of python -m solver run")
+    parser.add_argument("--probe", help="probe (or sensor face) name")
+    parser.add_argument(
+        "--measured",
+        choices=sorted(MEASURED),
+        help="fit the measured repetitions instead (spheric10: per impact, 102 each)",
+    )
     parser.add_argument(
         "--variable", default="pressure", help="pressure (default) or sensor_pressure"
     )
@@ -333,6 +360,23 @@ def main(argv=None) -> int:
     parser.add_argument("--bootstrap", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
+    if args.measured:
+        from solver.analysis import experiments
+
+        loader, group = MEASURED[args.measured]
+        table = grouped_fit_table(
+            getattr(experiments, loader)(),
+            group,
+            families=args.families,
+            exceedance_probability=args.exceedance,
+            seed=args.seed,
+            bootstrap=args.bootstrap,
+            gof_bootstrap=args.bootstrap,
+        )
+        print(table.to_csv(index=False, float_format="%.6g"), end="")
+        return 0
+    if not args.runs or not args.probe:
+        parser.error("give RUN.nc files and --probe NAME, or --measured NAME")
     tables = []
     for path in args.runs:
         with xr.open_dataset(path) as ds:

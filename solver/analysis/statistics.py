@@ -241,13 +241,15 @@ RECORDING_KEYS = ("outputs", "snapshots")
 
 
 def scene_fingerprint(scene: dict[str, Any]) -> str:
-    """12 hex digits identifying a scene up to its ensemble member (``fluid.perturbation``
-    and ``fluid.seed`` left out) and up to what it records (:data:`RECORDING_KEYS`): runs with
-    the same fingerprint are members of one ensemble, and a baseline applies only to runs
-    with its fingerprint."""
+    """12 hex digits identifying a scene up to its ensemble member (``fluid.perturbation``,
+    ``fluid.seed`` and the seed of an irregular motion, ``motion.seed``, left out: members of
+    different seeds are realizations of one sea state) and up to what it records
+    (:data:`RECORDING_KEYS`): runs with the same fingerprint are members of one ensemble, and a
+    baseline applies only to runs with its fingerprint."""
     scene = json.loads(json.dumps(scene, sort_keys=True, default=str))
     scene.get("fluid", {}).pop("perturbation", None)
     scene.get("fluid", {}).pop("seed", None)
+    scene.get("motion", {}).pop("seed", None)
     for key in RECORDING_KEYS:
         scene.pop(key, None)
     text = json.dumps(scene, sort_keys=True, separators=(",", ":"))

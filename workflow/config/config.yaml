@@ -45,7 +45,12 @@ variants:
       spheric10:
         {scene: spheric10_lateral_water, kind: rolling, probe: S1, spacings_mm: [15], end: 8.0,
          output_interval: 5.0e-5}
+      # the Hu tank under irregular sway (JONSWAP, Tp = 1.3 s): the load statistics
+      sloshing_irregular:
+        {scene: sloshing_irregular, kind: irregular, probe: P1_left, spacings_mm: [15],
+         end: 30.0, output_interval: 0.001, realizations: 2}
     measured_case: sloshing_T1.3_measured
+    load_statistics: {bootstrap: 50}
     stability:
       courant:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [20], end: 0.3,
@@ -109,7 +114,16 @@ variants:
       spheric10:
         {scene: spheric10_lateral_water, kind: rolling, probe: S1, spacings_mm: [10], end: 8.0,
          output_interval: 5.0e-5, realizations: 2}
+      # the Hu tank under irregular sway (JONSWAP, Tp = 1.3 s, significant double amplitude
+      # 0.12 m): 4 realizations of 75 s after a 5 s ramp, both walls' P1 pooled, a few hundred
+      # impacts for the load statistics (study.loads, docs/loads.md)
+      sloshing_irregular:
+        {scene: sloshing_irregular, kind: irregular, probe: P1_left, spacings_mm: [14],
+         end: 80.0, output_interval: 0.001, realizations: 4}
     measured_case: sloshing_T1.3_measured
+    # the impact tables of every run and the fits to the irregular case's impacts (defaults:
+    # the schema's load_statistics)
+    load_statistics: {declustering_periods: 0.25, full_scale_factor: 50}
     stability:
       courant:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [10], end: 0.6,
@@ -163,6 +177,10 @@ variants:
       spheric10:
         {scene: spheric10_lateral_water, kind: rolling, probe: S1, spacings_mm: [4, 3, 2],
          end: 8.0, output_interval: 5.0e-5, realizations: 8}
+      # 8 realizations of 10 minutes of the sea state at 5 mm: thousands of impacts
+      sloshing_irregular:
+        {scene: sloshing_irregular, kind: irregular, probe: P1_left, spacings_mm: [5],
+         end: 605.0, output_interval: 0.001, realizations: 8}
     stability:
       courant:
         {scene: dambreak, kind: dambreak, probe: P1, spacings_mm: [8], end: 1.0,

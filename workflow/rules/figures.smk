@@ -11,6 +11,9 @@ FIGURES = [
     "convergence",
     "work_precision",
     "stability",
+    # workflow/rules/loads.smk
+    "impact_exceedance",
+    "spheric10_qq",
 ]
 
 

@@ -12,6 +12,11 @@ rule study_report:
         ensemble="reports/data/ensemble.csv",
         impacts="reports/data/impacts.csv",
         regression="reports/data/regression.csv",
+        # the load statistics (workflow/rules/loads.smk)
+        load_fits="reports/data/load_fits.csv",
+        spheric10_measured_tests="reports/data/spheric10_measured_tests.csv",
+        spheric10_measured_fits="reports/data/spheric10_measured_fits.csv",
+        impact_index="reports/data/impact_index.csv",
         figures=expand("reports/figures/{stem}.png", stem=FIGURES),
         animation="reports/figures/sloshing_T1.3_animation.gif",
         # the benchmark tables, in the variants that run it (config key `benchmark`)

@@ -19,6 +19,10 @@ names = (
     "stability",
     "peaks",
     "regression",
+    "load_fits",
+    "spheric10_measured_tests",
+    "spheric10_measured_fits",
+    "impact_index",
 )
 tables = {name: pd.read_csv(getattr(sm.input, name), dtype={"fingerprint": str}) for name in names}
 figures = {Path(png).stem: png for png in sm.input.figures}

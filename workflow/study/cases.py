@@ -34,6 +34,11 @@ def spacing_label(l0_mm: float) -> str:
 #: runs that exist
 NOT_A_RUN_KEY = ("spacings_mm", "realizations", "member_spacings_mm")
 
+#: motion kinds drawn from a spectrum with a seed (solver.motion.irregular): an ensemble member
+#: k of such a scene is another realization of its sea state (motion.seed + k), not a start
+#: perturbation
+IRREGULAR_MOTIONS = ("irregular", "irregular_roll")
+
 
 def run_case(spec: dict[str, Any], l0_mm: float) -> dict[str, Any]:
     """The case of one run of ``spec`` (a study case or one of its members) at ``l0_mm``: the
@@ -65,9 +70,14 @@ def run_overrides(case: dict[str, Any], method: str, l0_mm: float) -> list[str]:
 
     base = list(case.get("set", [])) + [f"method={method}"]
     member = int(case.get("member", 0))
-    if member:  # an ensemble member: the same scene with its fluid particles displaced
-        base += [f"fluid.perturbation={ENSEMBLE_PERTURBATION:g}", f"fluid.seed={member}"]
     scene = load_scene(case["scene"], base)
+    if member and scene["motion"]["kind"] in IRREGULAR_MOTIONS:
+        # a realization of the sea state: the scene's seed plus the member's index
+        base += [f"motion.seed={int(scene['motion']['seed']) + member}"]
+        scene = load_scene(case["scene"], base)
+    elif member:  # an ensemble member: the same scene with its fluid particles displaced
+        base += [f"fluid.perturbation={ENSEMBLE_PERTURBATION:g}", f"fluid.seed={member}"]
+        scene = load_scene(case["scene"], base)
     extra = []
     period = None
     if case.get("resonance"):

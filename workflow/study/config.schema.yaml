@@ -48,6 +48,66 @@ $defs:
           The case (a key of `cases`) whose finest runs the Fig. 6 comparison with the measured
           trace draws; its runs cover 18 forcing periods so that they are scored over periods
           13-18 (solver.analysis.scoring).
+      load_statistics:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: >-
+          The impact tables of every run and the load statistics (study.loads; issue 37):
+          declustering, the case whose impacts are fitted, the fits and the return periods.
+        properties:
+          declustering_periods:
+            type: number
+            exclusiveMinimum: 0
+            default: 0.25
+            description: >-
+              Wet spells of a probe closer than this many forcing periods (the peak period of
+              an irregular motion) form one impact (the merge gap of
+              solver.analysis.impacts.find_impacts); the regression metrics keep the rule of
+              their baselines (study.metrics.impact_rule, a quarter period).
+          case:
+            type: string
+            description: >-
+              The `irregular` case (a key of `cases`) whose pooled impacts are fitted; default:
+              the first case of kind `irregular`, none when there is no such case.
+          families:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {enum: [weibull3, gev, gumbel, gpd, lognormal, normal]}
+            default: [weibull3, gpd, lognormal]
+            description: Families fitted to the peaks (solver.analysis.loads.FAMILIES).
+          gpd_quantile:
+            type: number
+            exclusiveMinimum: 0
+            exclusiveMaximum: 1
+            default: 0.7
+            description: The GPD threshold, as a quantile of the pooled peaks.
+          bootstrap:
+            type: integer
+            minimum: 20
+            default: 200
+            description: Bootstrap resamples of every fit (intervals and goodness of fit).
+          confidence:
+            type: number
+            exclusiveMinimum: 0
+            exclusiveMaximum: 1
+            default: 0.9
+            description: Level of the intervals.
+          return_periods_h:
+            type: array
+            minItems: 1
+            items: {type: number, exclusiveMinimum: 0}
+            default: [1, 3]
+            description: Durations (hours, model scale) whose return levels are reported.
+          full_scale_factor:
+            type: number
+            minimum: 1
+            default: 50
+            description: >-
+              Geometric scale of the Froude-scaled illustration (time x sqrt(s), pressure x s;
+              water at both scales). An illustration only: impact pressures do not scale by
+              Froude (air, compressibility, the density ratio of the gas).
       cases:
         type: object
         minProperties: 1
@@ -112,8 +172,11 @@ $defs:
     properties:
       scene: {type: string, description: Built-in scene name or YAML path.}
       kind:
-        enum: [dambreak, lobovsky, sloshing, hydrostatic, rolling]
-        description: Which metrics apply (study.case_metrics).
+        enum: [dambreak, lobovsky, sloshing, hydrostatic, rolling, irregular]
+        description: >-
+          Which metrics apply (study.case_metrics); `irregular`: a scene whose motion is
+          irregular (solver.motion.irregular), whose members are realizations of its sea
+          state (member k: motion.seed k, study.run_overrides).
       probe: {type: string, description: Probe whose pressure is analysed.}
       spacings_mm:
         type: array

@@ -60,6 +60,13 @@ def validate_study_config(config, schema=SCHEMA):
                 f"config error: variants.{name}.measured_case={variant['measured_case']!r} is "
                 f"not a case of variants.{name}.cases ({', '.join(sorted(cases))})"
             )
+        load_case = variant.get("load_statistics", {}).get("case")
+        if load_case is not None and cases.get(load_case, {}).get("kind") != "irregular":
+            irregular = sorted(c for c, spec in cases.items() if spec["kind"] == "irregular")
+            raise StudyConfigError(
+                f"config error: variants.{name}.load_statistics.case={load_case!r} is not a "
+                f"case of kind irregular of variants.{name}.cases ({', '.join(irregular)})"
+            )
         for case, l0 in variant["regression"]["cases"].items():
             if case not in cases:
                 raise StudyConfigError(

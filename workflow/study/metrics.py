@@ -118,6 +118,9 @@ def case_metrics(ds, case: dict[str, Any]) -> dict[str, float]:
       over the run at the wall gauges in the tank frame, ``roof_clearance`` (m), the tank height
       minus it (negative: the run-up reached the roof), and ``impacts_found``, the number of
       impacts at the probe among the first four (:func:`solver.analysis.impacts.find_impacts`).
+    * ``irregular`` (a tank under an irregular motion): ``impacts_found`` after the ramp at
+      every probe and ``impact_rate`` per probe and second (the impact tables and fits:
+      :mod:`study.loads`).
     * ``hydrostatic``: ``hydrostatic_error``: the largest relative error over the probes of the
       time-mean pressure over the second half of the run against rho g d (d below the initial
       surface), and ``final_max_speed``.
@@ -137,6 +140,8 @@ def case_metrics(ds, case: dict[str, Any]) -> dict[str, float]:
         return _hydrostatic(ds, scene)
     if kind == "rolling":
         return _rolling(ds, scene, case["probe"])
+    if kind == "irregular":
+        return _irregular(ds, scene)
     raise ValueError(f"unknown case kind {kind!r}")
 
 
@@ -178,8 +183,11 @@ def _impact(ds, probe: str) -> dict[str, float]:
     return out
 
 
-def impact_rule(ds) -> dict[str, float]:
-    """The impact rule of a run (:func:`solver.analysis.impacts.find_impacts`).
+def impact_rule(ds, declustering_periods: float = 0.25) -> dict[str, float]:
+    """The impact rule of a run (:func:`solver.analysis.impacts.find_impacts`); the wet spells
+    merge over ``declustering_periods`` forcing periods (the study key
+    ``load_statistics.declustering_periods`` for the impact tables, :mod:`study.loads`; the
+    regression metrics keep the default a quarter, the rule of their baselines).
 
     The shortest impact lasts ``MIN_DURATION`` or twice the run's longest time step, whichever
     is longer (the probe record interpolates between steps, so a spike of one step lasts up to
@@ -201,12 +209,27 @@ def impact_rule(ds) -> dict[str, float]:
     longest = float(np.nanmax(ds["dt"].to_numpy())) if "dt" in ds and ds["dt"].size else 0.0
     scene = _scene_of(ds)
     rule = {"min_duration": max(impacts.MIN_DURATION, 2.0 * longest)}
-    period = scene["motion"].get("period")
+    # the peak period of an irregular motion (solver.motion.irregular)
+    period = scene["motion"].get("period") or scene["motion"].get("peak_period")
     if period:
-        rule["merge_gap"] = max(impacts.MERGE_GAP, float(period) / 4.0)
+        rule["merge_gap"] = max(impacts.MERGE_GAP, float(period) * float(declustering_periods))
     depth = max(block["y1"] for block in scene["fluid"]["blocks"])
     rule["threshold"] = scene["fluid"]["density"] * scene["gravity"] * depth
     return rule
+
+
+def _irregular(ds, scene) -> dict[str, float]:
+    """``impacts_found``: the impacts after the motion's ramp over every probe
+    (:func:`study.loads.run_impact_table`), and ``impact_rate`` (1/s): them per probe and
+    second of sea state after the ramp."""
+    from study import loads
+
+    table = loads.run_impact_table(ds, dict.fromkeys(loads.RUN_COLUMNS[:-1], ""))
+    found = float(table["after_ramp"].sum()) if len(table) else 0.0
+    t = ds["time"].to_numpy()
+    probes = int(ds.sizes.get("probe", 0))
+    seconds = loads.exposure(scene, [float(t[-1]) if t.size else 0.0], probes)
+    return {"impacts_found": found, "impact_rate": found / seconds if seconds > 0 else math.nan}
 
 
 def _rolling(ds, scene, probe: str) -> dict[str, float]:
@@ -412,6 +435,7 @@ WORK_PRECISION_METRIC = {
     "sloshing": "impulse_mean",
     "lobovsky": "impact_impulse",
     "rolling": "impact1_impulse",
+    "irregular": "impact_impulse_median",
 }
 
 
@@ -750,7 +774,45 @@ def run_statistics(ds, case: dict[str, Any]) -> pd.DataFrame:
         return statistics.impact_statistics(*_probe_series(ds, case["probe"]))
     if case["kind"] == "rolling":
         return impacts.impact_statistics(*_probe_series(ds, case["probe"]), **impact_rule(ds))
+    if case["kind"] == "irregular":
+        return irregular_statistics(ds)
     return pd.DataFrame(columns=statistics.RUN_STATISTIC_COLUMNS)
+
+
+#: the run statistics of an ``irregular`` case (:func:`irregular_statistics`)
+IRREGULAR_STATISTICS = {
+    "impact_peak_median": ("Pa", "median impact peak after the ramp, every probe"),
+    "impact_peak_p90": ("Pa", "90 % point of the impact peaks after the ramp, every probe"),
+    "impact_impulse_median": ("Pa s", "median impact impulse after the ramp, every probe"),
+    "impact_rise_time_median": ("s", "median 10-90 % rise time after the ramp, every probe"),
+}
+
+
+def irregular_statistics(ds) -> pd.DataFrame:
+    """Run statistics of a tank under an irregular motion (:data:`IRREGULAR_STATISTICS`): the
+    median and 90 % point of the impact peaks after the ramp, pooled over the probes, the median
+    impulse and rise time (:func:`study.loads.run_impact_table`); NaN without an impact.  The
+    distributions fitted to the members' impacts pooled: :mod:`study.loads`."""
+    from study import loads
+
+    table = loads.run_impact_table(ds, dict.fromkeys(loads.RUN_COLUMNS[:-1], ""))
+    after = table[table["after_ramp"].astype(bool)] if len(table) else table
+
+    def quantile(column, q):
+        values = after[column].to_numpy(float) if len(after) else np.array([])
+        values = values[np.isfinite(values)]
+        return float(np.quantile(values, q)) if values.size else math.nan
+
+    values = {
+        "impact_peak_median": quantile("peak_pressure", 0.5),
+        "impact_peak_p90": quantile("peak_pressure", 0.9),
+        "impact_impulse_median": quantile("impulse", 0.5),
+        "impact_rise_time_median": quantile("rise_time", 0.5),
+    }
+    return pd.DataFrame(
+        [(key, values[key], *IRREGULAR_STATISTICS[key]) for key in IRREGULAR_STATISTICS],
+        columns=statistics.RUN_STATISTIC_COLUMNS,
+    )
 
 
 def measured_scores(ds) -> pd.DataFrame:

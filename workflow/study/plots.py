@@ -1366,3 +1366,143 @@ def _impact_groups(table: pd.DataFrame, quantity: str):
     sub = sub[sub["quantity"] == quantity].astype({"number": int})
     for key, group in sub.groupby(["method", "number"]):
         yield key, group.sort_values("l0_mm")
+
+
+#: line colours of the fitted families in the exceedance figure
+FAMILY_COLOUR = {
+    "weibull3": "tab:orange",
+    "gpd": "tab:purple",
+    "lognormal": "tab:cyan",
+    "gev": "tab:brown",
+    "gumbel": "tab:olive",
+    "normal": "tab:gray",
+}
+
+
+def impact_exceedance(fits, curves, empirical, stem, case, settings) -> None:
+    """The exceedance figure of the irregular-sea case (:mod:`study.loads`): per method (its
+    finest spacing) the pooled impact peaks against their empirical exceedance probability per
+    impact (Weibull plotting positions), each fitted family's curve with its pointwise bootstrap
+    band, and the return levels of ``settings['return_periods_h']`` (vertical lines at the
+    exceedance probability per impact 1 / (rate D))."""
+    methods = [m for m in METHODS if m in set(empirical.get("method", []))]
+    fig, axes = plt.subplots(
+        1, max(len(methods), 1), figsize=(4.2 * max(len(methods), 1), 3.0), squeeze=False
+    )
+    axes = axes[0]
+    data = []
+    if not methods:
+        axes[0].text(0.5, 0.5, "no irregular case with 20 impacts or more", ha="center")
+        axes[0].set_axis_off()
+    for ax, method in zip(axes, methods, strict=False):
+        finest = float(empirical.loc[empirical["method"] == method, "l0_mm"].min())
+        points = empirical[(empirical["method"] == method) & (empirical["l0_mm"] == finest)]
+        lines = curves[(curves["method"] == method) & (curves["l0_mm"] == finest)]
+        rows = fits[(fits["method"] == method) & (fits["l0_mm"] == finest)]
+        ax.plot(
+            points["exceedance_probability"],
+            points["peak_pa"] * 1e-3,
+            "o",
+            ms=2.5,
+            mfc="none",
+            mec="k",
+            mew=0.6,
+            label=f"{len(points)} impacts",
+        )
+        for family, sub in lines.groupby("family", sort=False):
+            colour = FAMILY_COLOUR.get(family, "k")
+            p = rows.loc[rows["family"] == family, "ad_p_value"]
+            label = f"{family} (AD p = {float(p.iloc[0]):.2f})" if len(p) else family
+            ax.plot(sub["exceedance_probability"], sub["level_pa"] * 1e-3, color=colour, lw=1.0)
+            ax.fill_between(
+                sub["exceedance_probability"],
+                sub["level_lo_pa"] * 1e-3,
+                sub["level_hi_pa"] * 1e-3,
+                color=colour,
+                alpha=0.2,
+                lw=0,
+                label=label,
+            )
+        # the bands of a heavy tail run far above the data: the axis stops at twice the largest
+        # of the peaks and the fitted levels
+        top = max(
+            float(points["peak_pa"].max()), float(lines["level_pa"].max()) if len(lines) else 0
+        )
+        ax.set_ylim(0.0, 2.0e-3 * top)
+        rate = float(rows["impact_rate_per_s"].iloc[0]) if len(rows) else math.nan
+        for hours in settings.get("return_periods_h", [1, 3]):
+            if np.isfinite(rate) and rate > 0:
+                ax.axvline(1.0 / (rate * hours * 3600.0), color="0.5", ls=":", lw=0.8)
+                ax.text(
+                    1.0 / (rate * hours * 3600.0),
+                    0.98,
+                    f" {hours:g} h",
+                    transform=ax.get_xaxis_transform(),
+                    va="top",
+                    fontsize=7,
+                    color="0.3",
+                )
+        ax.set_xscale("log")
+        ax.invert_xaxis()
+        ax.set_xlabel("exceedance probability per impact")
+        ax.set_title(f"{METHOD_LABEL.get(method, method)}, l0 = {finest:g} mm", fontsize=9)
+        ax.legend(fontsize=6, loc="upper left")
+        ax.grid(alpha=0.3, which="both", lw=0.4)
+        data.append(points.assign(series="empirical"))
+        data.append(lines.assign(series="fit"))
+    axes[0].set_ylabel("impact peak at P1 (kPa)")
+    # the title is the report's caption (workflow/report/impact_exceedance.rst)
+    fig.tight_layout()
+    save(fig, stem, pd.concat(data, ignore_index=True) if data else pd.DataFrame())
+
+
+def spheric10_qq(simulated, measured, stem) -> None:
+    """Q-Q plot of the simulated SPHERIC 10 impact peaks against the 102 measured repetitions,
+    per impact (a panel each): per method and spacing the sorted member peaks against the
+    measured quantiles at the same plotting positions ``(i - 0.5) / n``, and the line of equal
+    quantiles."""
+    fig, axes = plt.subplots(1, 4, figsize=(13, 2.4), squeeze=False)
+    axes = axes[0]
+    data = []
+    for ax, impact in zip(axes, ROLLING_IMPACTS, strict=False):
+        reference = measured.loc[measured["impact"] == impact, "peak_pa"].to_numpy(float)
+        sub = simulated[simulated["impact"] == impact]
+        top = float(np.nanmax(reference)) if reference.size else 1.0
+        for (method, l0), group in sub.groupby(["method", "l0_mm"], sort=False):
+            values = np.sort(group["peak_pa"].to_numpy(float))
+            values = values[np.isfinite(values)]
+            if not values.size or not reference.size:
+                continue
+            positions = (np.arange(1, values.size + 1) - 0.5) / values.size
+            quantiles = np.quantile(reference, positions)
+            ax.plot(
+                quantiles * 1e-3,
+                values * 1e-3,
+                "o-",
+                ms=4,
+                lw=0.6,
+                color=METHOD_COLOUR.get(method, "k"),
+                label=f"{METHOD_LABEL.get(method, method)}, {l0:g} mm ({values.size})",
+            )
+            top = max(top, float(values.max()))
+            data.append(
+                pd.DataFrame(
+                    {
+                        "impact": impact,
+                        "method": method,
+                        "l0_mm": l0,
+                        "position": positions,
+                        "measured_quantile_pa": quantiles,
+                        "simulated_pa": values,
+                    }
+                )
+            )
+        ax.plot([0, top * 1.05e-3], [0, top * 1.05e-3], color="0.5", lw=0.8, ls="--")
+        ax.set_title(f"impact {impact}", fontsize=9)
+        ax.set_xlabel("measured quantile (kPa)")
+        ax.grid(alpha=0.3, lw=0.4)
+        ax.legend(fontsize=6, loc="upper left")
+    axes[0].set_ylabel("simulated member peak (kPa)")
+    # the title is the report's caption (workflow/report/spheric10_qq.rst)
+    fig.tight_layout()
+    save(fig, stem, pd.concat(data, ignore_index=True) if data else pd.DataFrame())

@@ -289,6 +289,12 @@ HEADLINE = {
         "measured_impulse_error_left",
         "measured P1 trace (Hu et al. 2004), impulse",
     ),
+    "irregular": (
+        "impact_peak_p90",
+        "90 % point of the impact peaks at P1 after the ramp, both walls (Pa)",
+        None,
+        "",
+    ),
     "rolling": (
         "impact1_pressure",
         "impact 1 peak at S1, 20 kHz (Pa)",
@@ -670,6 +676,7 @@ def build_sections(
         peak_appendix.tables.append(("Peaks per period (all sloshing runs and members)", peaks))
 
     roll = rolling_section(runs, tables.get("impacts"), figures, cases, comparison)
+    loads_section = impact_statistics_section(tables, figures, variant)
 
     conv = Section("Convergence")
     conv.paragraphs.append(
@@ -763,7 +770,8 @@ def build_sections(
             "bin means). The peaks are compared with the 102 measured repetitions, the "
             "impulses with nothing (none was measured)."
         )
-    sections = [summary, dam, slosh, *([roll] if roll else []), conv, stab, reg, perf]
+    sections = [summary, dam, slosh, *([roll] if roll else []), loads_section, conv, stab, reg]
+    sections.append(perf)
     return [*sections, appendix, *([peak_appendix] if len(peaks) else []), prov]
 
 
@@ -874,4 +882,215 @@ def rolling_section(runs, impacts, figures, cases, comparison=None) -> Section |
                 else "Run-up: in some runs the water reaches the roof (table below)."
             )
         section.tables.append(("Run-up and impacts found, per run", rolling_runs[keep]))
+    return section
+
+
+def _interval(value, lo, hi, scale=1e-3, digits=3) -> str:
+    """``value [lo, hi]`` times ``scale`` with ``digits`` significant digits ("-" for NaN)."""
+    if not np.isfinite(value):
+        return "-"
+    text = f"{value * scale:.{digits}g}"
+    if np.isfinite(lo) and np.isfinite(hi):
+        text += f" [{lo * scale:.{digits}g}, {hi * scale:.{digits}g}]"
+    return text
+
+
+def load_fit_view(fits: pd.DataFrame, settings: dict) -> pd.DataFrame:
+    """The fits of :func:`study.loads.fit_rows` for print: per method, spacing and family the
+    impacts, the parameters, the AD p-value and the return levels in kPa with their intervals."""
+    if fits is None or not len(fits) or "family" not in fits:
+        return pd.DataFrame()
+    rows = []
+    for _, row in fits[fits["family"].notna()].iterrows():
+        names = [n for n in ("shape", "location", "scale") if n in row and np.isfinite(row[n])]
+        out = {
+            "method": row["method"],
+            "l0_mm": row["l0_mm"],
+            "family": row["family"],
+            "n": int(row["n"]),
+            # the intervals of the parameters: reports/data/load_fits.csv
+            "parameters (Pa)": ", ".join(f"{n} {row[n]:.3g}" for n in names),
+            "AD p": f"{row['ad_p_value']:.3f}",
+        }
+        for hours in settings.get("return_periods_h", [1, 3]):
+            for label in ("model", "full_scale"):
+                key = f"return_{hours:g}h_{label}"
+                title = (
+                    f"{hours:g} h, model (kPa)"
+                    if label == "model"
+                    else f"{hours:g} h, 1:{settings.get('full_scale_factor', 50):g} (kPa)"
+                )
+                out[title] = _interval(row[f"{key}_pa"], row[f"{key}_lo_pa"], row[f"{key}_hi_pa"])
+        rows.append(out)
+    return pd.DataFrame(rows)
+
+
+def measured_fits_view(measured_fits: pd.DataFrame) -> pd.DataFrame:
+    """The measured fit table (:func:`solver.analysis.loads.grouped_fit_table`) as one row per
+    impact: the AD p-value of every family (``*``: rejected at the 5 % level) and the families
+    rejected."""
+    rows = []
+    for impact, sub in measured_fits.groupby("impact", sort=True):
+        row = {"impact": int(impact), "repetitions": int(sub["n"].iloc[0])}
+        for family, p in zip(sub["family"], sub["ad_p_value"], strict=True):
+            row[family] = f"{p:.3f}{' *' if p < 0.05 else ''}"
+        rejected = sub.loc[sub["ad_p_value"] < 0.05, "family"]
+        row["rejected at 5 %"] = ", ".join(rejected) if len(rejected) else "none"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _members(value) -> str:
+    """A member count of :func:`solver.analysis.loads.members_to_detect` (NaN: over 200)."""
+    return "> 200" if not np.isfinite(value) else f"{value:.0f}"
+
+
+def measured_tests_view(tests: pd.DataFrame) -> pd.DataFrame:
+    """:func:`study.loads.measured_comparison_rows` for print: one row per method and spacing,
+    the impacts 1-4 side by side ("a / b / c / d")."""
+    if tests is None or not len(tests) or "impact" not in tests:
+        return pd.DataFrame()
+
+    def joined(sub, column, form):
+        values = sub[column] if column in sub else pd.Series(math.nan, index=sub.index)
+        return " / ".join(form(float(v)) for v in values)
+
+    rows = []
+    for (method, l0), sub in tests.sort_values("impact").groupby(["method", "l0_mm"], sort=False):
+        rows.append(
+            {
+                "method": method,
+                "l0_mm": l0,
+                "members, impacts 1-4": joined(sub, "members", lambda v: f"{v:.0f}"),
+                "AD p": joined(sub, "ad_p_value", lambda v: f"{v:.3f}"),
+                "KS p": joined(sub, "ks_p_value", lambda v: f"{v:.3f}"),
+                "median ratio": joined(sub, "median_ratio", lambda v: f"{v:.2f}"),
+                "power, 20 % shift": joined(sub, "power_20pct", lambda v: f"{v:.2f}"),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def detection_view(tests: pd.DataFrame) -> pd.DataFrame:
+    """Per impact the members a KS comparison with the measured repetitions needs to see a 10 %
+    and a 20 % shift with power 0.8 (a property of the measured sample alone)."""
+    if tests is None or not len(tests) or "members_for_10pct" not in tests:
+        return pd.DataFrame()
+    first = tests.sort_values("impact").groupby("impact", sort=True).first().reset_index()
+    return pd.DataFrame(
+        {
+            "impact": first["impact"].astype(int),
+            "members for a 10 % shift": first["members_for_10pct"].astype(float).map(_members),
+            "members for a 20 % shift": first["members_for_20pct"].astype(float).map(_members),
+        }
+    )
+
+
+def impact_statistics_section(tables, figures, variant) -> Section:
+    """The "Impact statistics" section (issue 37): the impact tables of every run, the fits to
+    the pooled impacts of the irregular-sea case with their return levels, the measured SPHERIC
+    10 distributions and the simulated peaks against them; labelled as numerical-model load
+    statistics."""
+    settings = variant.get("load_statistics", {})
+    section = Section("Impact statistics", figures_first=True)
+    gap = float(settings.get("declustering_periods", 0.25))
+    scale = float(settings.get("full_scale_factor", 50))
+    section.paragraphs.append(
+        "Numerical-model load statistics of a single-phase, incompressible 2D model at the "
+        "stated spacing, not class design loads: no entrapped or compressed air, no liquid "
+        "compressibility, a point sensor read at the run's output interval (SPHERIC 10: 50 us "
+        "bin means), no third dimension; the peak grows as the spacing shrinks, the impulse is "
+        "steadier (docs/loads.md). Every impact of every probe of every run (a wet spell above "
+        f"rho g h of the fill, spells closer than {gap:g} forcing periods merged; start, end, "
+        "peak, 10-90 % rise time, duration, impulse): one CSV per run and per ensemble under "
+        "reports/data/impact_tables/ (index: reports/data/impact_index.csv)."
+    )
+    index = tables.get("impact_index")
+    if index is not None and len(index):
+        counts = (
+            index.groupby(["ensemble", "method", "l0_mm"], sort=False)
+            .agg(
+                runs=("case", "size"),
+                impacts=("impacts", "sum"),
+                after_ramp=("impacts_after_ramp", "sum"),
+            )
+            .reset_index()
+        )
+        section.tables.append(("Impacts found per ensemble, method and spacing", counts))
+    fits = tables.get("load_fits")
+    case = settings.get("case") or next(
+        (n for n, spec in variant["cases"].items() if spec["kind"] == "irregular"), None
+    )
+    if case is not None:
+        spec = variant["cases"][case]
+        section.paragraphs.append(
+            f"Irregular sea ({case}): the Hu tank under JONSWAP sway (Tp 1.3 s, significant "
+            f"double amplitude 0.12 m), {int(spec.get('realizations', 1))} realizations of "
+            f"{float(spec['end']):g} s (motion seeds 0, 1, ...; the 5 s ramp left out), both "
+            "walls' P1 pooled. Maximum-likelihood fits with seeded-bootstrap intervals and an "
+            "Anderson-Darling p-value from a parametric bootstrap (small: the family is "
+            f"rejected); the GPD over the {100 * float(settings.get('gpd_quantile', 0.7)):.0f} % "
+            "point. The D-hour return level is exceeded once in D at the observed impact rate "
+            f"(P = 1 / (rate D)). 1:{scale:g}: Froude-scaled (time x {math.sqrt(scale):.3g}, "
+            f"pressure x {scale:g}), an illustration only: impact pressures do not scale by "
+            "Froude."
+        )
+        view = load_fit_view(fits, settings)
+        if len(view):
+            title = (
+                "Fits to the pooled impact peaks, return levels at model scale and Froude-scaled "
+                "(kPa [90 % interval])"
+            )
+            section.tables.append((title, view))
+            section.summary_tables.add(title)
+        else:
+            section.paragraphs.append(
+                "MISSING: the irregular case has fewer than 20 impacts after the ramp in every "
+                "run set: no fit."
+            )
+        if "impact_exceedance" in figures:
+            section.figures.append(
+                (
+                    figures["impact_exceedance"],
+                    "Pooled impact peaks at P1 against their exceedance probability per impact, "
+                    "with the fitted families and their 90 % bands; dotted: the 1 h and 3 h "
+                    "return periods at model scale.",
+                )
+            )
+    measured_fits = tables.get("spheric10_measured_fits")
+    tests_table = tables.get("spheric10_measured_tests")
+    if measured_fits is not None and len(measured_fits):
+        section.paragraphs.append(
+            "The measured distributions: the 102 repetitions of each of the first four SPHERIC "
+            "10 impacts at S1 (data/experiments/spheric10_lateral_water/), fitted as above "
+            "(python -m solver.analysis.loads --measured spheric10 prints the table with the "
+            "parameters and the 1 % levels: reports/data/spheric10_measured_fits.csv); the "
+            "AD p-value per family, a family rejected at the 5 % level marked, and the "
+            "members a comparison needs to see a 10 % and a 20 % shift of the median with a "
+            "power of 0.8 (KS test at the 5 % level, a model with the measured scatter)."
+        )
+        view = measured_fits_view(measured_fits)
+        detect = detection_view(tests_table)
+        if len(detect):
+            view = view.merge(detect, on="impact", how="left")
+        section.tables.append(("Fits to the measured SPHERIC 10 peaks: AD p-values", view))
+    tests = measured_tests_view(tests_table)
+    if len(tests):
+        section.paragraphs.append(
+            "Simulated against measured (solver.analysis.loads.compare_samples): the members of "
+            "each method and spacing per impact against the 102 repetitions, two-sample "
+            "Anderson-Darling (scipy caps its p-value to [0.001, 0.25]) and Kolmogorov-Smirnov "
+            "p-values, the ratio of the medians (its bootstrap interval in "
+            "reports/data/spheric10_measured_tests.csv) and the power of the KS test at the 5 % "
+            "level for that many members to see a 20 % shift, impacts 1 / 2 / 3 / 4."
+        )
+        section.tables.append(("SPHERIC 10 peaks: simulated members against measured", tests))
+    if "spheric10_qq" in figures:
+        section.figures.append(
+            (
+                figures["spheric10_qq"],
+                "SPHERIC 10, S1: simulated member peaks against the measured quantiles, per "
+                "impact (dashed: equal quantiles).",
+            )
+        )
     return section

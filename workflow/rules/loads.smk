@@ -1,0 +1,82 @@
+# Impact tables and load statistics (study.loads, issue 37): every impact of every run as a CSV
+# per run and per ensemble, the distributions fitted to the pooled impacts of the irregular-sea
+# case with their return levels, and the SPHERIC 10 peaks against the measured repetitions.
+
+LOADS = VARIANT.get("load_statistics", {})
+IRREGULAR_CASES = [name for name, spec in CASES.items() if spec["kind"] == "irregular"]
+LOAD_CASE = LOADS.get("case", IRREGULAR_CASES[0] if IRREGULAR_CASES else None)
+ROLLING_CASES = [name for name, spec in CASES.items() if spec["kind"] == "rolling"]
+
+
+def _impact_identities():
+    """(case, ensemble, member, method, l0 label) of every study run, in run_files order."""
+    return [
+        (case, ENSEMBLES[case].get("ensemble", case), int(ENSEMBLES[case].get("member", 0)), m, l)
+        for case, m, l in runs(ENSEMBLES)
+    ]
+
+
+rule impact_tables:
+    input:
+        runs=run_files("run.nc", ENSEMBLES),
+    output:
+        tables=directory("reports/data/impact_tables"),
+        index="reports/data/impact_index.csv",
+    params:
+        identities=_impact_identities(),
+        declustering_periods=LOADS.get("declustering_periods", 0.25),
+    log:
+        "reports/logs/impact_tables.log",
+    script:
+        "../scripts/impact_tables.py"
+
+
+rule load_statistics:
+    input:
+        index="reports/data/impact_index.csv",
+        tables="reports/data/impact_tables",
+        members="reports/data/members.csv",
+    output:
+        fits="reports/data/load_fits.csv",
+        curves="reports/data/load_exceedance.csv",
+        empirical="reports/data/load_empirical.csv",
+        measured="reports/data/spheric10_measured_tests.csv",
+        measured_fits="reports/data/spheric10_measured_fits.csv",
+    params:
+        case=LOAD_CASE,
+        rolling=ROLLING_CASES[0] if ROLLING_CASES else None,
+        settings=LOADS,
+    log:
+        "reports/logs/load_statistics.log",
+    script:
+        "../scripts/load_statistics.py"
+
+
+rule impact_exceedance_figure:
+    input:
+        fits="reports/data/load_fits.csv",
+        curves="reports/data/load_exceedance.csv",
+        empirical="reports/data/load_empirical.csv",
+    output:
+        **figure_outputs("impact_exceedance", "../report/impact_exceedance.rst", "Loads"),
+    params:
+        case=LOAD_CASE,
+        settings=LOADS,
+    log:
+        "reports/logs/impact_exceedance_figure.log",
+    script:
+        "../scripts/impact_exceedance_figure.py"
+
+
+rule spheric10_qq_figure:
+    input:
+        members="reports/data/members.csv",
+        measured="reports/data/spheric10_measured_tests.csv",
+    output:
+        **figure_outputs("spheric10_qq", "../report/spheric10_qq.rst", "Loads"),
+    params:
+        case=ROLLING_CASES[0] if ROLLING_CASES else None,
+    log:
+        "reports/logs/spheric10_qq_figure.log",
+    script:
+        "../scripts/spheric10_qq_figure.py"
