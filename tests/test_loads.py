@@ -259,6 +259,47 @@ def test_intervals_of_the_iterative_families_hold_the_true_values(family):
     assert min(rates.values()) >= COVERAGE_FLOOR, rates
 
 
+@pytest.mark.slow
+def test_profile_intervals_of_the_weibull3_hold_the_true_values():
+    """Where the bootstrap undercovers, the profile likelihood does not: over the 60 samples
+    above, the profile intervals of the three-parameter Weibull hold the true shape, location
+    and scale in at least 80 % of them (measured: 0.87, 0.85, 0.82; bootstrap 0.82, 0.65,
+    0.77)."""
+    dist, true = COVERAGE["weibull3"]
+    hits = dict.fromkeys(true, 0)
+    for k in range(60):
+        x = dist.rvs(size=200, random_state=np.random.default_rng(100 + k))
+        result = loads.fit(x, "weibull3", seed=k, bootstrap=100, gof_bootstrap=0)
+        for name, value in true.items():
+            lo, hi = loads.profile_interval(result, name)
+            hits[name] += lo <= value <= hi
+    assert min(hits.values()) >= COVERAGE_FLOOR * 60, hits
+
+
+def test_profile_interval_against_the_closed_form_of_a_normal_sample():
+    """Normal mean: the profile log-likelihood is -n/2 ln(s^2 + (xbar - mu)^2) + const, so the
+    interval is xbar -+ s sqrt(exp(c / n) - 1), c = chi2_1(0.9); the scale's ends solve
+    n ln(sigma / s) + n s^2 / (2 sigma^2) - n / 2 = c / 2 (s the MLE scale)."""
+    from scipy import optimize
+
+    x = stats.norm(5000.0, 800.0).rvs(size=N, random_state=np.random.default_rng(8))
+    result = loads.fit(x, "normal", bootstrap=B, gof_bootstrap=0)
+    n, mean, s = x.size, x.mean(), x.std()
+    c = stats.chi2.ppf(0.9, 1)
+    half = s * math.sqrt(math.exp(c / n) - 1.0)
+    assert loads.profile_interval(result, "location") == pytest.approx(
+        (mean - half, mean + half), rel=1e-9
+    )
+
+    def gap(sigma):
+        return n * math.log(sigma / s) + n * s**2 / (2 * sigma**2) - n / 2 - c / 2
+
+    ends = (optimize.brentq(gap, 0.5 * s, s), optimize.brentq(gap, s, 2.0 * s))
+    assert loads.profile_interval(result, "scale") == pytest.approx(ends, rel=1e-6)
+    with pytest.raises(ValueError, match="no parameter 'shape'"):
+        loads.profile_interval(result, "shape")
+
+
 def _documented_measured_fits():
     """The measured SPHERIC 10 fit table of docs/loads.md: (impact, family) -> (parameters,
     AD p-value, 1 % level, its interval), as printed there (kPa to 0.1)."""

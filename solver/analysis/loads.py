@@ -11,6 +11,8 @@ from one peak. Pure functions over arrays (no files):
   the fitted distribution and refitted, so the p-value accounts for the fitted parameters:
   Stephens 1974, J. Am. Stat. Assoc. 69, 730-737; the tabulated critical values of the plain
   test assume known parameters and are too lenient).
+- :func:`profile_interval` gives a parameter's profile-likelihood interval (better than the
+  bootstrap's for the three-parameter Weibull's location: docs/loads.md);
 - :func:`return_level` gives the level exceeded with a given probability and its interval from
   the bootstrap fits; :func:`fit_table` one row per family.
 - :func:`compare_samples` sets a simulated ensemble beside measured repetitions (two-sample
@@ -70,6 +72,7 @@ class Fit:
     ad_statistic: float
     ad_p_value: float
     bootstrap: np.ndarray  # (B, parameters) of the bootstrap refits
+    sample: np.ndarray  # the values fitted (above the threshold for gpd)
 
     def frozen(self, parameters=None):
         """The scipy distribution with these (default: the fitted) parameters."""
@@ -180,7 +183,87 @@ def fit(
         ad_statistic=a2,
         ad_p_value=(1 + exceed) / (gof_bootstrap + 1),
         bootstrap=boot,
+        sample=x,
     )
+
+
+#: scipy's keyword that fixes each free parameter of a family in a fit (:data:`FAMILIES` order)
+_FIXED = {
+    "weibull3": ("f0", "floc", "fscale"),
+    "gev": ("f0", "floc", "fscale"),
+    "gumbel": ("floc", "fscale"),
+    "gpd": ("f0", "fscale"),
+    "lognormal": ("f0", "fscale"),
+    "normal": ("floc", "fscale"),
+}
+
+
+def _profile_log_likelihood(result: Fit, k: int, value: float) -> float:
+    """``max over the other parameters of l(theta)`` with parameter ``k`` fixed at ``value``:
+    a scipy fit with that parameter fixed, started from the fitted values."""
+    dist = FAMILIES[result.family][0]
+    p = np.array(list(result.parameters.values()))
+    fixed = {_FIXED[result.family][k]: value}
+    if result.family == "gpd":
+        fixed["floc"] = result.threshold
+        start = [p[0]], {"scale": p[1]}
+    elif result.family == "lognormal":
+        fixed["floc"] = 0.0
+        start = [p[0]], {"scale": p[1]}
+    elif result.family in ("gumbel", "normal"):
+        start = [], {"loc": p[0], "scale": p[1]}
+    else:
+        start = [p[0]], {"loc": p[1], "scale": p[2]}
+    import warnings
+
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")  # overflows of a far-off trial value
+            q = np.array(dist.fit(result.sample, *start[0], **start[1], **fixed))
+    except Exception:  # scipy raises several kinds for an infeasible fixed value
+        return -math.inf
+    free = [v for j, v in enumerate(q) if not (result.family in ("gpd", "lognormal") and j == 1)]
+    with np.errstate(all="ignore"):
+        frozen = _frozen(result.family, np.array(free), result.threshold)
+        value_ll = float(np.sum(frozen.logpdf(result.sample)))
+    return value_ll if math.isfinite(value_ll) else -math.inf
+
+
+def profile_interval(result: Fit, parameter: str) -> tuple[float, float]:
+    """The profile-likelihood interval of one parameter at the fit's confidence: the values
+    whose profile log-likelihood lies within ``chi2_1(confidence) / 2`` of the maximum
+    (Wilks 1938; Coles 2001, An Introduction to Statistical Modeling of Extreme Values, sec.
+    2.6.6), each end found by stepping out from the estimate (steps from the bootstrap
+    interval's half-widths, doubling) and bisecting (``scipy.optimize.brentq``).  An end that
+    is not reached within 40 doublings is infinite (a likelihood that stays flat)."""
+    from scipy import optimize
+
+    names = list(result.parameters)
+    if parameter not in names:
+        raise ValueError(f"{result.family} has no parameter {parameter!r}: one of {names}")
+    k = names.index(parameter)
+    estimate = result.parameters[parameter]
+    drop = stats.chi2.ppf(result.confidence, 1) / 2.0
+    top = _profile_log_likelihood(result, k, estimate)
+
+    def gap(value):
+        return top - _profile_log_likelihood(result, k, value) - drop
+
+    lo_b, hi_b = result.intervals[parameter]
+    ends = []
+    for sign, width in ((-1.0, estimate - lo_b), (1.0, hi_b - estimate)):
+        step = max(abs(width), 1e-3 * max(abs(estimate), 1e-12), 1e-12) / 2.0
+        inner, end = estimate, math.nan
+        for _ in range(40):
+            outer = estimate + sign * step
+            if gap(outer) > 0.0:
+                end = optimize.brentq(
+                    gap, min(inner, outer), max(inner, outer), xtol=1e-10 * max(abs(estimate), 1.0)
+                )
+                break
+            inner, step = outer, 2.0 * step
+        ends.append(end if math.isfinite(end) else sign * math.inf)
+    return ends[0], ends[1]
 
 
 def return_level(result: Fit, exceedance_probability: float) -> tuple[float, tuple[float, float]]:

@@ -118,6 +118,26 @@ def case_runs(case, filename, spacing=None, members=False):
     return out
 
 
+# the load statistics (workflow/rules/loads.smk, study.loads)
+LOADS = VARIANT.get("load_statistics", {})
+IRREGULAR_CASES = [name for name, spec in CASES.items() if spec["kind"] == "irregular"]
+LOAD_CASE = LOADS.get("case", IRREGULAR_CASES[0] if IRREGULAR_CASES else None)
+ROLLING_CASES = [name for name, spec in CASES.items() if spec["kind"] == "rolling"]
+
+
+#: the case kinds with impacts (a still column has none: its deep probes sit at rho g h)
+IMPACT_KINDS = ["dambreak", "lobovsky", "sloshing", "rolling", "irregular"]
+
+
+def impact_identities():
+    """(case, ensemble, member, method, l0 label) of every study run with impacts, in
+    run_files order."""
+    return [
+        (case, ENSEMBLES[case].get("ensemble", case), int(ENSEMBLES[case].get("member", 0)), m, l)
+        for case, m, l in runs(ENSEMBLES, IMPACT_KINDS)
+    ]
+
+
 def figure_outputs(stem, caption, category):
     return {
         "png": report(f"reports/figures/{stem}.png", caption=caption, category=category),

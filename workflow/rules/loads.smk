@@ -2,28 +2,14 @@
 # per run and per ensemble, the distributions fitted to the pooled impacts of the irregular-sea
 # case with their return levels, and the SPHERIC 10 peaks against the measured repetitions.
 
-LOADS = VARIANT.get("load_statistics", {})
-IRREGULAR_CASES = [name for name, spec in CASES.items() if spec["kind"] == "irregular"]
-LOAD_CASE = LOADS.get("case", IRREGULAR_CASES[0] if IRREGULAR_CASES else None)
-ROLLING_CASES = [name for name, spec in CASES.items() if spec["kind"] == "rolling"]
-
-
-def _impact_identities():
-    """(case, ensemble, member, method, l0 label) of every study run, in run_files order."""
-    return [
-        (case, ENSEMBLES[case].get("ensemble", case), int(ENSEMBLES[case].get("member", 0)), m, l)
-        for case, m, l in runs(ENSEMBLES)
-    ]
-
-
 rule impact_tables:
     input:
-        runs=run_files("run.nc", ENSEMBLES),
+        runs=run_files("run.nc", ENSEMBLES, IMPACT_KINDS),
     output:
         tables=directory("reports/data/impact_tables"),
         index="reports/data/impact_index.csv",
     params:
-        identities=_impact_identities(),
+        identities=impact_identities(),
         declustering_periods=LOADS.get("declustering_periods", 0.25),
     log:
         "reports/logs/impact_tables.log",
@@ -41,7 +27,6 @@ rule load_statistics:
         curves="reports/data/load_exceedance.csv",
         empirical="reports/data/load_empirical.csv",
         measured="reports/data/spheric10_measured_tests.csv",
-        measured_fits="reports/data/spheric10_measured_fits.csv",
     params:
         case=LOAD_CASE,
         rolling=ROLLING_CASES[0] if ROLLING_CASES else None,
@@ -80,3 +65,16 @@ rule spheric10_qq_figure:
         "reports/logs/spheric10_qq_figure.log",
     script:
         "../scripts/spheric10_qq_figure.py"
+
+
+rule spheric10_measured_fits:
+    # the measured repetitions' own fits, as `python -m solver.analysis.loads --measured
+    # spheric10` prints them (no run needed: it runs beside the solver jobs)
+    output:
+        "reports/data/spheric10_measured_fits.csv",
+    params:
+        settings=LOADS,
+    log:
+        "reports/logs/spheric10_measured_fits.log",
+    script:
+        "../scripts/spheric10_measured_fits.py"

@@ -9,7 +9,6 @@ import numpy as np
 import pandas as pd
 
 from solver.analysis import experiments, impacts
-from solver.analysis import loads as distributions
 from study import loads
 
 sm = snakemake  # noqa: F821
@@ -60,13 +59,7 @@ _frame(curves, ["method", "l0_mm", "family", "exceedance_probability", "level_pa
 _frame(empirical, ["method", "l0_mm", "peak_pa", "exceedance_probability"]).to_csv(
     sm.output.empirical, index=False
 )
-# the measured repetitions' own fits (every family but the GPD), as
-# `python -m solver.analysis.loads --measured spheric10` prints them
 measured_peaks = experiments.spheric10_measured_peaks()
-options = loads._options(settings)
-distributions.grouped_fit_table(measured_peaks, **options).to_csv(
-    sm.output.measured_fits, index=False
-)
 measured_rows = pd.DataFrame(columns=["method", "l0_mm", "impact"])
 if sm.params.rolling:
     members = pd.read_csv(sm.input.members)

@@ -2,12 +2,13 @@
 distributions fitted to the pooled impacts of the irregular-sea case, their return levels, and
 the simulated SPHERIC 10 peaks against the measured repetitions.
 
-- :func:`run_impact_table`: every impact of every probe of one run
-  (:func:`solver.analysis.impacts.impact_table` under :func:`study.metrics.impact_rule`, the
-  declustering gap a fraction of the forcing period), with the run's identity and whether the
-  impact starts before the end of the motion's ramp;
-- :func:`exposure` and :func:`pooled_peaks`: the impacts a fit uses (after the ramp, every probe
-  of the case's scene, every member) and the wall-seconds of sea state they come from;
+- :func:`run_impact_table` (from :mod:`study.metrics`, where the run metrics use it): every
+  impact of every probe of one run (:func:`solver.analysis.impacts.impact_table` under
+  :func:`study.metrics.impact_rule`, the declustering gap a fraction of the forcing period),
+  with the run's identity and whether the impact starts before the end of the motion's ramp;
+- :func:`exposure` (also from :mod:`study.metrics`) and :func:`pooled_peaks`: the impacts a
+  fit uses (after the ramp, every probe of the case's scene, every member) and the
+  wall-seconds of sea state they come from;
 - :func:`fit_rows`: per family the fitted parameters with their intervals, the goodness of fit
   and the return levels of the stated durations, at model scale and Froude-scaled (an
   illustration: impact pressures do not follow Froude scaling);
@@ -28,77 +29,21 @@ import math
 import numpy as np
 import pandas as pd
 
-from solver.analysis import impacts, loads
-from study import metrics
-
-#: columns of a run's impact table: the run's identity, the probe, the impact
-#: (:data:`solver.analysis.impacts.IMPACT_TABLE_COLUMNS`) and ``after_ramp``
-RUN_COLUMNS = ["case", "ensemble", "member", "method", "l0_mm", "probe"]
-IMPACT_COLUMNS = [*RUN_COLUMNS, *impacts.IMPACT_TABLE_COLUMNS, "after_ramp"]
-
-#: the default of the study key ``load_statistics.declustering_periods``: a quarter of the
-#: forcing period, the merge gap of the regression metrics (study.metrics.impact_rule explains
-#: why an eighth split one impact in two)
-DECLUSTERING_PERIODS = 0.25
+from solver.analysis import loads
+from study.metrics import (  # noqa: F401  (the run-level part, re-exported)
+    DECLUSTERING_PERIODS,
+    IMPACT_COLUMNS,
+    RUN_COLUMNS,
+    exposure,
+    forcing_period,
+    ramp_end,
+    run_impact_table,
+)
 
 #: shifts of the median whose detection the SPHERIC 10 comparison sizes (issue 37, part 3)
 DETECTION_SHIFTS = (0.1, 0.2)
 
 SECONDS_PER_HOUR = 3600.0
-
-
-def forcing_period(scene: dict) -> float | None:
-    """The forcing period of a scene's motion (s): ``period`` of a sway or roll, ``peak_period``
-    of an irregular motion; None for a tank at rest or a table."""
-    motion = scene["motion"]
-    value = motion.get("period") or motion.get("peak_period")
-    return float(value) if value else None
-
-
-def ramp_end(scene: dict) -> float:
-    """The time (s) at which the motion's ramp ends: ``ramp_periods`` periods of a sway,
-    ``ramp_time`` of a roll or an irregular motion, 0 otherwise."""
-    motion = scene["motion"]
-    if motion.get("ramp_periods") and motion.get("period"):
-        return float(motion["ramp_periods"]) * float(motion["period"])
-    return float(motion.get("ramp_time") or 0.0)
-
-
-def run_impact_table(
-    ds, identity: dict, declustering_periods: float = DECLUSTERING_PERIODS
-) -> pd.DataFrame:
-    """Every impact of every probe of the run ``ds`` (:data:`IMPACT_COLUMNS`), ``identity``
-    the values of :data:`RUN_COLUMNS` but ``probe``.  The rule is the run's
-    (:func:`study.metrics.impact_rule`: the threshold rho g h of the fill, the shortest impact)
-    with the wet spells merged over ``declustering_periods`` forcing periods; the peak is that of
-    the probe as a 20 kHz sensor records it (:func:`solver.analysis.impacts.sensor_record`).
-    A run that went unstable contributes the impacts before it stopped."""
-    scene = metrics._scene_of(ds)
-    rule = metrics.impact_rule(ds, declustering_periods)
-    end_of_ramp = ramp_end(scene)
-    tables = []
-    for probe in ds["probe"].values if "probe" in ds.dims else []:
-        t, p = metrics._probe_series(ds, str(probe))
-        if t.size < 10:
-            continue
-        table = impacts.impact_table(t, p, **rule)
-        if not len(table):
-            continue
-        table.insert(0, "probe", str(probe))
-        for key in reversed(RUN_COLUMNS[:-1]):
-            table.insert(0, key, identity[key])
-        table["after_ramp"] = table["start"] >= end_of_ramp
-        tables.append(table)
-    if not tables:
-        return pd.DataFrame(columns=IMPACT_COLUMNS)
-    return pd.concat(tables, ignore_index=True)[IMPACT_COLUMNS]
-
-
-def exposure(scene: dict, end_times, probes: int) -> float:
-    """Wall-seconds of sea state behind a pooled sample: per member its end time less the end
-    of the ramp, summed over the members, times the number of probes pooled (s)."""
-    start = ramp_end(scene)
-    return float(sum(max(float(end) - start, 0.0) for end in end_times)) * int(probes)
 
 
 def pooled_peaks(table: pd.DataFrame, probes=None) -> np.ndarray:
@@ -156,7 +101,8 @@ def impact_exceedance(fit: loads.Fit, n_total: int, probability: float) -> float
 
 
 def fit_rows(peaks: np.ndarray, rate: float, settings: dict, fits=None) -> pd.DataFrame:
-    """Per fitted family (:func:`family_fits`): the parameters with their intervals, the
+    """Per fitted family (:func:`family_fits`): the parameters with their bootstrap and
+    profile-likelihood intervals, the
     Anderson-Darling p-value (parametric bootstrap), and per duration D of
     ``settings['return_periods_h']`` (hours at model scale) the return level, the level
     exceeded once on average in D: ``P(X > x) = 1 / (rate D)``, ``rate`` the impacts per
@@ -176,6 +122,10 @@ def fit_rows(peaks: np.ndarray, rate: float, settings: dict, fits=None) -> pd.Da
         for name, value in result.parameters.items():
             lo, hi = result.intervals[name]
             row[f"{name}"], row[f"{name}_lo"], row[f"{name}_hi"] = value, lo, hi
+            # the profile-likelihood interval (solver.analysis.loads.profile_interval)
+            row[f"{name}_profile_lo"], row[f"{name}_profile_hi"] = loads.profile_interval(
+                result, name
+            )
         for hours in settings.get("return_periods_h", [1, 3]):
             for label, duration, factor in (
                 ("model", hours * SECONDS_PER_HOUR, 1.0),

@@ -183,7 +183,13 @@ def _impact(ds, probe: str) -> dict[str, float]:
     return out
 
 
-def impact_rule(ds, declustering_periods: float = 0.25) -> dict[str, float]:
+#: the default of the study key ``load_statistics.declustering_periods``: a quarter of the
+#: forcing period, the merge gap of the regression metrics (:func:`impact_rule` explains
+#: why an eighth split one impact in two)
+DECLUSTERING_PERIODS = 0.25
+
+
+def impact_rule(ds, declustering_periods: float = DECLUSTERING_PERIODS) -> dict[str, float]:
     """The impact rule of a run (:func:`solver.analysis.impacts.find_impacts`); the wet spells
     merge over ``declustering_periods`` forcing periods (the study key
     ``load_statistics.declustering_periods`` for the impact tables, :mod:`study.loads`; the
@@ -220,15 +226,13 @@ def impact_rule(ds, declustering_periods: float = 0.25) -> dict[str, float]:
 
 def _irregular(ds, scene) -> dict[str, float]:
     """``impacts_found``: the impacts after the motion's ramp over every probe
-    (:func:`study.loads.run_impact_table`), and ``impact_rate`` (1/s): them per probe and
+    (:func:`run_impact_table`), and ``impact_rate`` (1/s): them per probe and
     second of sea state after the ramp."""
-    from study import loads
-
-    table = loads.run_impact_table(ds, dict.fromkeys(loads.RUN_COLUMNS[:-1], ""))
+    table = run_impact_table(ds, dict.fromkeys(RUN_COLUMNS[:-1], ""))
     found = float(table["after_ramp"].sum()) if len(table) else 0.0
     t = ds["time"].to_numpy()
     probes = int(ds.sizes.get("probe", 0))
-    seconds = loads.exposure(scene, [float(t[-1]) if t.size else 0.0], probes)
+    seconds = exposure(scene, [float(t[-1]) if t.size else 0.0], probes)
     return {"impacts_found": found, "impact_rate": found / seconds if seconds > 0 else math.nan}
 
 
@@ -242,12 +246,6 @@ def _rolling(ds, scene, probe: str) -> dict[str, float]:
         "roof_clearance": float(scene["tank"]["height"]) - run_up,
         "impacts_found": float(found["peak_pressure"].notna().sum()) if found is not None else 0.0,
     }
-
-
-def ramp_end(scene: dict[str, Any]) -> float:
-    """Time (s) the sway ramp ends: ``ramp_periods x period``."""
-    motion = scene["motion"]
-    return float(motion["ramp_periods"]) * float(motion["period"])
 
 
 def period_table(ds, probe: str) -> pd.DataFrame:
@@ -791,11 +789,9 @@ IRREGULAR_STATISTICS = {
 def irregular_statistics(ds) -> pd.DataFrame:
     """Run statistics of a tank under an irregular motion (:data:`IRREGULAR_STATISTICS`): the
     median and 90 % point of the impact peaks after the ramp, pooled over the probes, the median
-    impulse and rise time (:func:`study.loads.run_impact_table`); NaN without an impact.  The
+    impulse and rise time (:func:`run_impact_table`); NaN without an impact.  The
     distributions fitted to the members' impacts pooled: :mod:`study.loads`."""
-    from study import loads
-
-    table = loads.run_impact_table(ds, dict.fromkeys(loads.RUN_COLUMNS[:-1], ""))
+    table = run_impact_table(ds, dict.fromkeys(RUN_COLUMNS[:-1], ""))
     after = table[table["after_ramp"].astype(bool)] if len(table) else table
 
     def quantile(column, q):
@@ -920,3 +916,65 @@ def add_benchmark(summary: dict[str, Any], benchmark_tsv: str) -> dict[str, Any]
     rss = pd.to_numeric(bench.get("max_rss", pd.Series([math.nan])), errors="coerce")
     summary["max_rss_mb"] = float(rss.iloc[0])
     return summary
+
+
+# -- impact tables (issue 37): every impact of a run; the fits are study.loads
+
+#: columns of a run's impact table: the run's identity, the probe, the impact
+#: (:data:`solver.analysis.impacts.IMPACT_TABLE_COLUMNS`) and ``after_ramp``
+RUN_COLUMNS = ["case", "ensemble", "member", "method", "l0_mm", "probe"]
+IMPACT_COLUMNS = [*RUN_COLUMNS, *impacts.IMPACT_TABLE_COLUMNS, "after_ramp"]
+
+
+def forcing_period(scene: dict) -> float | None:
+    """The forcing period of a scene's motion (s): ``period`` of a sway or roll, ``peak_period``
+    of an irregular motion; None for a tank at rest or a table."""
+    motion = scene["motion"]
+    value = motion.get("period") or motion.get("peak_period")
+    return float(value) if value else None
+
+
+def ramp_end(scene: dict) -> float:
+    """The time (s) at which the motion's ramp ends: ``ramp_periods`` periods of a sway,
+    ``ramp_time`` of a roll or an irregular motion, 0 otherwise."""
+    motion = scene["motion"]
+    if motion.get("ramp_periods") and motion.get("period"):
+        return float(motion["ramp_periods"]) * float(motion["period"])
+    return float(motion.get("ramp_time") or 0.0)
+
+
+def run_impact_table(
+    ds, identity: dict, declustering_periods: float = DECLUSTERING_PERIODS
+) -> pd.DataFrame:
+    """Every impact of every probe of the run ``ds`` (:data:`IMPACT_COLUMNS`), ``identity``
+    the values of :data:`RUN_COLUMNS` but ``probe``.  The rule is the run's
+    (:func:`impact_rule`: the threshold rho g h of the fill, the shortest impact)
+    with the wet spells merged over ``declustering_periods`` forcing periods; the peak is that of
+    the probe as a 20 kHz sensor records it (:func:`solver.analysis.impacts.sensor_record`).
+    A run that went unstable contributes the impacts before it stopped."""
+    scene = _scene_of(ds)
+    rule = impact_rule(ds, declustering_periods)
+    end_of_ramp = ramp_end(scene)
+    tables = []
+    for probe in ds["probe"].values if "probe" in ds.dims else []:
+        t, p = _probe_series(ds, str(probe))
+        if t.size < 10:
+            continue
+        table = impacts.impact_table(t, p, **rule)
+        if not len(table):
+            continue
+        table.insert(0, "probe", str(probe))
+        for key in reversed(RUN_COLUMNS[:-1]):
+            table.insert(0, key, identity[key])
+        table["after_ramp"] = table["start"] >= end_of_ramp
+        tables.append(table)
+    if not tables:
+        return pd.DataFrame(columns=IMPACT_COLUMNS)
+    return pd.concat(tables, ignore_index=True)[IMPACT_COLUMNS]
+
+
+def exposure(scene: dict, end_times, probes: int) -> float:
+    """Wall-seconds of sea state behind a pooled sample: per member its end time less the end
+    of the ramp, summed over the members, times the number of probes pooled (s)."""
+    start = ramp_end(scene)
+    return float(sum(max(float(end) - start, 0.0) for end in end_times)) * int(probes)

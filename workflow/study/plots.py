@@ -1387,7 +1387,7 @@ def impact_exceedance(fits, curves, empirical, stem, case, settings) -> None:
     exceedance probability per impact 1 / (rate D))."""
     methods = [m for m in METHODS if m in set(empirical.get("method", []))]
     fig, axes = plt.subplots(
-        1, max(len(methods), 1), figsize=(4.2 * max(len(methods), 1), 3.0), squeeze=False
+        1, max(len(methods), 1), figsize=(4.2 * max(len(methods), 1), 2.8), squeeze=False
     )
     axes = axes[0]
     data = []
@@ -1461,7 +1461,7 @@ def spheric10_qq(simulated, measured, stem) -> None:
     per impact (a panel each): per method and spacing the sorted member peaks against the
     measured quantiles at the same plotting positions ``(i - 0.5) / n``, and the line of equal
     quantiles."""
-    fig, axes = plt.subplots(1, 4, figsize=(13, 2.4), squeeze=False)
+    fig, axes = plt.subplots(1, 4, figsize=(13, 2.2), squeeze=False)
     axes = axes[0]
     data = []
     for ax, impact in zip(axes, ROLLING_IMPACTS, strict=False):
@@ -1501,8 +1501,14 @@ def spheric10_qq(simulated, measured, stem) -> None:
         ax.set_title(f"impact {impact}", fontsize=9)
         ax.set_xlabel("measured quantile (kPa)")
         ax.grid(alpha=0.3, lw=0.4)
-        ax.legend(fontsize=6, loc="upper left")
     axes[0].set_ylabel("simulated member peak (kPa)")
+    handles = {}
+    for ax in axes:  # one legend for the panels, below them (a panel's own hid its points)
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    if handles:
+        fig.legend(handles.values(), handles.keys(), loc="lower center", ncol=len(handles),
+                   fontsize=7, bbox_to_anchor=(0.5, -0.08))  # fmt: skip
     # the title is the report's caption (workflow/report/spheric10_qq.rst)
     fig.tight_layout()
     save(fig, stem, pd.concat(data, ignore_index=True) if data else pd.DataFrame())

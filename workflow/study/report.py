@@ -1005,18 +1005,6 @@ def impact_statistics_section(tables, figures, variant) -> Section:
         "peak, 10-90 % rise time, duration, impulse): one CSV per run and per ensemble under "
         "reports/data/impact_tables/ (index: reports/data/impact_index.csv)."
     )
-    index = tables.get("impact_index")
-    if index is not None and len(index):
-        counts = (
-            index.groupby(["ensemble", "method", "l0_mm"], sort=False)
-            .agg(
-                runs=("case", "size"),
-                impacts=("impacts", "sum"),
-                after_ramp=("impacts_after_ramp", "sum"),
-            )
-            .reset_index()
-        )
-        section.tables.append(("Impacts found per ensemble, method and spacing", counts))
     fits = tables.get("load_fits")
     case = settings.get("case") or next(
         (n for n, spec in variant["cases"].items() if spec["kind"] == "irregular"), None
@@ -1061,13 +1049,11 @@ def impact_statistics_section(tables, figures, variant) -> Section:
     tests_table = tables.get("spheric10_measured_tests")
     if measured_fits is not None and len(measured_fits):
         section.paragraphs.append(
-            "The measured distributions: the 102 repetitions of each of the first four SPHERIC "
-            "10 impacts at S1 (data/experiments/spheric10_lateral_water/), fitted as above "
-            "(python -m solver.analysis.loads --measured spheric10 prints the table with the "
-            "parameters and the 1 % levels: reports/data/spheric10_measured_fits.csv); the "
-            "AD p-value per family, a family rejected at the 5 % level marked, and the "
-            "members a comparison needs to see a 10 % and a 20 % shift of the median with a "
-            "power of 0.8 (KS test at the 5 % level, a model with the measured scatter)."
+            "Measured (data/experiments/spheric10_lateral_water/): the 102 repetitions of each "
+            "of the first four SPHERIC 10 impacts at S1, fitted as above (parameters and 1 % "
+            "levels: reports/data/spheric10_measured_fits.csv); the AD p-values (*: rejected at "
+            "5 %), and the members a KS comparison needs to see a 10 % or 20 % shift of the "
+            "median with power 0.8."
         )
         view = measured_fits_view(measured_fits)
         detect = detection_view(tests_table)
