@@ -24,6 +24,10 @@ every registered method (:data:`solver.methods.METHODS`), with 1 and 2 numba thr
 (``pressure_solver.method``).  Performance claims of the project come from here.  Run it on an
 idle machine: numba's threads share the two cores with anything else that runs.
 
+``--products`` times, instead, the pressure solve's matrix product in nanoseconds per matrix
+entry on the matrix of a violent state (:func:`product_records`; issue 38): the T = 1.3 s tank
+at 5 and 2.5 mm (``--quick``: 5 mm) one forcing period after the ramp.
+
 ``--solvers`` runs, instead, the measurements that choose the pressure solver and its tolerance
 (records with ``"table": "solver"`` and ``"table": "tolerance"``):
 
@@ -43,6 +47,7 @@ idle machine: numba's threads share the two cores with anything else that runs.
 """
 
 import json
+import math
 import pickle
 import statistics
 import sys
@@ -440,6 +445,109 @@ def tolerance_effect(spec=None):
     return records
 
 
+#: the state the product table times (issue 38): the T = 1.3 s tank one forcing period after
+#: the ramp (t = 5.2 s: the waves break on the walls), the spacings (``--quick``: the first)
+PRODUCT_STATE = {"scene": SCENE, "t": 5.2, "method": "original", "spacings": [0.005, 0.0025]}
+
+
+def _time_kernel(kernel, args, calls, repeats):
+    """The best over ``repeats`` of the mean wall time (s) of ``calls`` calls of ``kernel``."""
+    kernel(*args)  # compiled
+    best = math.inf
+    for _ in range(repeats):
+        started = time.perf_counter()
+        for _ in range(calls):
+            kernel(*args)
+        best = min(best, (time.perf_counter() - started) / calls)
+    return best
+
+
+def product_records(l0, threads=(1, 2), state=None, calls=200, repeats=5):
+    """Nanoseconds per matrix entry of the pressure solve's matrix product on the matrix of a
+    violent state (:data:`PRODUCT_STATE`: the scene run to ``t`` at ``l0``), one record per
+    thread count: the deflated CG's fused direction update (``_deflated_direction``: ``w = A p``
+    over the extended rows ``[A | A Z]`` with the vector updates) per entry of ``A`` and per
+    extended entry, and the Jacobi CG's (``_cg_direction``, ``w = A p`` over the rows of ``A``)
+    per entry.  The particles are in cell order, as every neighbour-list build leaves them
+    (:meth:`solver.simulation.Simulation._rebuild`)."""
+    import numba
+
+    from solver.pressure.linsolve.cg import _cg_direction
+    from solver.pressure.linsolve.deflated_cg import _deflated_direction
+    from solver.scene import load_scene
+    from solver.simulation import Simulation
+
+    spec = {**PRODUCT_STATE, **(state or {})}
+    scene = load_scene(
+        spec["scene"],
+        [
+            f"resolution.l0={l0}",
+            f"method={spec['method']}",
+            "snapshots=[]",
+            "outputs={}",
+            f"time.end={spec['t']}",
+            f"time.output_interval={spec['t'] / 4:.9g}",
+        ],
+    )
+    sim = Simulation(scene)
+    sim.run()
+    method, solver = sim.method, sim.method.poisson
+    diag, start, row_len, col, val = method.diag, sim.start, method.row_len, method.col, method.val
+    n = diag.shape[0]
+    entries = int(row_len.sum())
+    extended_start, extended_col, extended_val = solver.extended
+    az_entries = int(solver.az_len.sum())
+    rng = np.random.default_rng(0)
+    v = rng.normal(size=n + solver.n_aggregates)
+    z = v[:n].copy()
+    records = []
+    for count in threads:
+        numba.set_num_threads(count)
+        deflated = _time_kernel(
+            _deflated_direction,
+            (diag, solver.agg, extended_start, row_len, solver.az_len, extended_col,
+             extended_val, 0.5, v, np.zeros(n), np.zeros(n)),
+            calls,
+            repeats,
+        )  # fmt: skip
+        plain = _time_kernel(
+            _cg_direction,
+            (diag, start, row_len, col, val, 0.5, z, np.zeros(n), np.zeros(n)),
+            calls,
+            repeats,
+        )
+        records.append(
+            {
+                "table": "product",
+                "scene": spec["scene"],
+                "method": spec["method"],
+                "l0": l0,
+                "t": spec["t"],
+                "threads": numba.get_num_threads(),
+                "rows": n,
+                "entries": entries,
+                "entries_per_row": entries / n,
+                "az_entries": az_entries,
+                "deflated_us": 1e6 * deflated,
+                "deflated_ns_per_entry": 1e9 * deflated / entries,
+                "deflated_ns_per_extended_entry": 1e9 * deflated / (entries + az_entries),
+                "jacobi_us": 1e6 * plain,
+                "jacobi_ns_per_entry": 1e9 * plain / entries,
+            }
+        )
+    return records
+
+
+def _product_line(record):
+    return (
+        f"{record['l0'] * 1e3:5.2f} mm t={record['t']:g} s {record['threads']} thread(s): "
+        f"{record['rows']} rows, {record['entries_per_row']:.1f} entries/row + "
+        f"{record['az_entries']} A Z; deflated {record['deflated_ns_per_entry']:.2f} ns/entry "
+        f"({record['deflated_ns_per_extended_entry']:.2f} per extended entry), Jacobi "
+        f"{record['jacobi_ns_per_entry']:.2f} ns/entry"
+    )
+
+
 def _solver_line(record):
     if record["table"] == "solver":
         return (
@@ -486,6 +594,12 @@ def main(args):
             records += tolerance_effect({"method": method})
         for record in records:
             print(json.dumps(record) if args.json else _solver_line(record), flush=True)
+        return 0
+    if getattr(args, "products", False):
+        spacings = PRODUCT_STATE["spacings"][:1] if args.quick else PRODUCT_STATE["spacings"]
+        for l0 in spacings:
+            for record in product_records(l0, threads):
+                print(json.dumps(record) if args.json else _product_line(record), flush=True)
         return 0
     repeats = args.repeats if args.repeats else (2 if args.quick else 3)
     for method in METHODS:  # warm-up: compile every kernel of every method

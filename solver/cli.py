@@ -180,6 +180,11 @@ def main(argv=None):
         action="store_true",
         help="compare the pressure solvers and tolerances instead (dam break)",
     )
+    bench.add_argument(
+        "--products",
+        action="store_true",
+        help="ns per matrix entry of the pressure solve's product on a violent state instead",
+    )
     bench.set_defaults(func=_bench)
     export = sub.add_parser(
         "export", help="snapshots as VTK for ParaView, or probe series as CSV (solver.export)"

@@ -101,3 +101,35 @@ def test_tolerance_effect_compares_with_the_reference_solve(method):
     # the tolerance's own effect shrinks as the tolerance tightens
     assert tight["same_state_max"] < loose["same_state_max"]
     assert loose["iterations_per_step"] < reference["iterations_per_step"]
+
+
+def test_product_records_time_the_solvers_products_on_a_run_state():
+    """The product table (issue 38): one record per thread count; the entries are the matrix's
+    (the rows of the pressure system) and both kernels compute w = A p (checked on the state
+    against a dense product)."""
+    from solver.pressure.linsolve.cg import _cg_direction
+
+    records = bench.product_records(0.012, threads=(1,), state={"t": 0.3}, calls=3, repeats=1)
+    (record,) = records
+    assert record["table"] == "product" and record["threads"] == 1 and record["t"] == 0.3
+    assert record["entries"] > record["rows"] > 0
+    assert record["entries_per_row"] == pytest.approx(record["entries"] / record["rows"])
+    for key in ("deflated_ns_per_entry", "deflated_ns_per_extended_entry", "jacobi_ns_per_entry"):
+        assert record[key] > 0
+    assert record["deflated_ns_per_extended_entry"] <= record["deflated_ns_per_entry"]
+    json.dumps(record)
+    # the Jacobi kernel's product is A z (beta 0): against the dense matrix of its rows
+    n = 5
+    start = np.array([0, 2, 4, 6, 8])
+    row_len = np.array([1, 1, 1, 1, 0])
+    col = np.array([1, -1, 0, -1, 3, -1, 2, -1])
+    val = np.array([-1.0, 0, -1, 0, -2, 0, -2, 0])
+    diag = np.full(n, 4.0)
+    z = np.arange(1.0, n + 1)
+    p, w = np.zeros(n), np.zeros(n)
+    dense = np.diag(diag)
+    for i in range(n):
+        for k in range(start[i], start[i] + row_len[i]):
+            dense[i, col[k]] = val[k]
+    pw = _cg_direction(diag, start, row_len, col, val, 0.0, z, p, w)
+    assert w == pytest.approx(dense @ z) and pw == pytest.approx(z @ dense @ z)
