@@ -28,6 +28,9 @@ idle machine: numba's threads share the two cores with anything else that runs.
 entry on the matrix of a violent state (:func:`product_records`; issue 38): the T = 1.3 s tank
 at 5 and 2.5 mm (``--quick``: 5 mm) one forcing period after the ramp.
 
+``--kernels`` gives, instead, the time of a violent step per compiled kernel, every method,
+with its calls per step (:func:`kernel_records`: the passes a step makes, issue 38).
+
 ``--solvers`` runs, instead, the measurements that choose the pressure solver and its tolerance
 (records with ``"table": "solver"`` and ``"table": "tolerance"``):
 
@@ -538,6 +541,112 @@ def product_records(l0, threads=(1, 2), state=None, calls=200, repeats=5):
     return records
 
 
+def _compiled_kernel(filename, name):
+    """Whether ``name`` in the solver module at ``filename`` is a numba-compiled kernel."""
+    import importlib
+    from pathlib import Path
+
+    import numba
+
+    path = Path(filename)
+    if "solver" not in path.parts:
+        return False
+    parts = path.with_suffix("").parts
+    module = ".".join(parts[len(parts) - parts[::-1].index("solver") - 1 :])
+    try:
+        obj = getattr(importlib.import_module(module), name, None)
+    except ImportError:
+        return False
+    return isinstance(obj, numba.core.registry.CPUDispatcher)
+
+
+def kernel_records(l0, method="original", steps=500, state=None):
+    """Where a violent step's time goes, per compiled kernel (issue 38): the scene of
+    :data:`PRODUCT_STATE` run to ``t`` with ``method`` at ``l0``, then ``steps`` steps under
+    cProfile on the current numba thread count.  One record per kernel called from Python
+    (``table: "kernel"``): its calls per step (a particle or pair loop called once per step is
+    one pass), its time per step and its share of the step; kernels called inside other kernels
+    (the CG iterations inside the solve) count with their caller.  The first record
+    (``kernel: "step"``) holds the step's time and the pressure iterations per step."""
+    import cProfile
+    import pstats
+
+    import numba
+
+    from solver import output
+    from solver.scene import load_scene
+    from solver.simulation import Simulation
+
+    spec = {**PRODUCT_STATE, **(state or {})}
+    scene = load_scene(
+        spec["scene"],
+        [
+            f"resolution.l0={l0}",
+            f"method={method}",
+            "snapshots=[]",
+            "outputs={}",
+            f"time.end={spec['t']}",
+            f"time.output_interval={spec['t'] / 4:.9g}",
+        ],
+    )
+    sim = Simulation(scene)
+    sim.run()
+    timers = dict.fromkeys(output.TIMERS, 0.0)
+    t, vmax = sim.loop.t, sim.loop.vmax
+    for _ in range(5):  # compiled
+        t, vmax, _, _ = _advance(sim, t, vmax, timers)
+    profile = cProfile.Profile()
+    iterations = []
+    started = time.perf_counter()
+    profile.enable()
+    for _ in range(steps):
+        t, vmax, it, _ = _advance(sim, t, vmax, timers)
+        iterations.append(it)
+    profile.disable()
+    elapsed = time.perf_counter() - started
+    base = {"table": "kernel", "method": method, "l0": l0, "t": spec["t"], "steps": steps,
+            "threads": numba.get_num_threads()}  # fmt: skip
+    records = [
+        {
+            **base,
+            "kernel": "step",
+            "calls_per_step": 1.0,
+            "ms_per_step": 1e3 * elapsed / steps,
+            "share": 1.0,
+            "pressure_iterations_per_step": float(np.mean(iterations)),
+        }
+    ]
+    stats = pstats.Stats(profile).stats
+    rows = []
+    for (filename, _, name), (_, calls, tottime, _, _) in stats.items():
+        if _compiled_kernel(filename, name):
+            rows.append((tottime, name, calls))
+    for tottime, name, calls in sorted(rows, reverse=True):
+        records.append(
+            {
+                **base,
+                "kernel": name,
+                "calls_per_step": calls / steps,
+                "ms_per_step": 1e3 * tottime / steps,
+                "share": tottime / elapsed,
+            }
+        )
+    return records
+
+
+def _kernel_line(record):
+    extra = (
+        f", {record['pressure_iterations_per_step']:.1f} iterations"
+        if record["kernel"] == "step"
+        else ""
+    )
+    return (
+        f"{record['method']:10s} {record['l0'] * 1e3:5.2f} mm {record['kernel']:28s} "
+        f"{record['calls_per_step']:5.2f} calls/step {record['ms_per_step']:7.3f} ms/step "
+        f"{100 * record['share']:5.1f} %{extra}"
+    )
+
+
 def _product_line(record):
     return (
         f"{record['l0'] * 1e3:5.2f} mm t={record['t']:g} s {record['threads']} thread(s): "
@@ -594,6 +703,14 @@ def main(args):
             records += tolerance_effect({"method": method})
         for record in records:
             print(json.dumps(record) if args.json else _solver_line(record), flush=True)
+        return 0
+    if getattr(args, "kernels", False):
+        numba.set_num_threads(max(threads))
+        spacings = PRODUCT_STATE["spacings"][:1] if args.quick else PRODUCT_STATE["spacings"]
+        for l0 in spacings:
+            for method in METHODS:
+                for record in kernel_records(l0, method):
+                    print(json.dumps(record) if args.json else _kernel_line(record), flush=True)
         return 0
     if getattr(args, "products", False):
         spacings = PRODUCT_STATE["spacings"][:1] if args.quick else PRODUCT_STATE["spacings"]

@@ -185,6 +185,11 @@ def main(argv=None):
         action="store_true",
         help="ns per matrix entry of the pressure solve's product on a violent state instead",
     )
+    bench.add_argument(
+        "--kernels",
+        action="store_true",
+        help="a violent step's time per compiled kernel and its calls per step instead",
+    )
     bench.set_defaults(func=_bench)
     export = sub.add_parser(
         "export", help="snapshots as VTK for ParaView, or probe series as CSV (solver.export)"

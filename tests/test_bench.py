@@ -133,3 +133,19 @@ def test_product_records_time_the_solvers_products_on_a_run_state():
             dense[i, col[k]] = val[k]
     pw = _cg_direction(diag, start, row_len, col, val, 0.0, z, p, w)
     assert w == pytest.approx(dense @ z) and pw == pytest.approx(z @ dense @ z)
+
+
+def test_kernel_records_split_a_step_into_its_compiled_passes():
+    """The kernel table (issue 38): the step first, then one record per compiled kernel called
+    from Python, each with its calls per step; the shares of the kernels add up to at most the
+    step, and the original step's passes are there once per step."""
+    records = bench.kernel_records(0.012, "original", steps=6, state={"t": 0.3})
+    step, kernels = records[0], {r["kernel"]: r for r in records[1:]}
+    assert step["kernel"] == "step" and step["share"] == 1.0 and step["ms_per_step"] > 0
+    assert step["pressure_iterations_per_step"] >= 0
+    for name in ("assemble_poisson", "number_density", "explicit_step", "correct"):
+        assert kernels[name]["calls_per_step"] == pytest.approx(1.0), name
+    assert sum(r["share"] for r in records[1:]) <= 1.0
+    assert all(r["table"] == "kernel" and r["steps"] == 6 for r in records)
+    assert not bench._compiled_kernel(bench.__file__, "kernel_records")
+    json.dumps(records)
