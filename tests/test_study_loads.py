@@ -205,3 +205,25 @@ def test_load_statistics_case_must_be_irregular():
     config["variants"]["quick"]["load_statistics"] = {"case": "dambreak"}
     with pytest.raises(StudyConfigError, match="load_statistics.case='dambreak'"):
         validate_study_config(config)
+
+
+def test_sensor_faces_get_rows_of_their_own():
+    """A run with sensor faces (outputs.sensor_faces) lists the face's impacts beside the point
+    probe's, with ``variable`` sensor_pressure; the pooled peaks take one variable."""
+    ds = _run()
+    face = ds["pressure"].sel(probe=["P1_left"]).rename(probe="sensor") * 0.5
+    ds = ds.assign(sensor_pressure=face)
+    table = loads.run_impact_table(ds, IDENTITY)
+    faces = table[table["variable"] == "sensor_pressure"]
+    probes = table[table["variable"] == "pressure"]
+    assert len(probes) == len(LEFT) + len(RIGHT)
+    assert set(faces["probe"]) == {"P1_left"}
+    # the face reads half the probe: the pulses whose half clears rho g h are its impacts
+    expected = [p for _, p in LEFT if 0.5 * (p + 100.0) > RHO_G_H]
+    assert faces["peak_pressure"].to_numpy() == pytest.approx(
+        [0.5 * (p + 100) for p in expected], 1e-3
+    )
+    assert loads.pooled_peaks(table).size == len(LEFT) - 1 + len(RIGHT)
+    assert loads.pooled_peaks(table, variable="sensor_pressure").size == int(
+        faces["after_ramp"].sum()
+    )

@@ -46,10 +46,11 @@ DETECTION_SHIFTS = (0.1, 0.2)
 SECONDS_PER_HOUR = 3600.0
 
 
-def pooled_peaks(table: pd.DataFrame, probes=None) -> np.ndarray:
+def pooled_peaks(table: pd.DataFrame, probes=None, variable="pressure") -> np.ndarray:
     """The peaks (Pa) of the impacts after the ramp in an ensemble's impact table, pooled over
-    the members and the ``probes`` (default every probe in the table)."""
-    keep = table["after_ramp"].astype(bool)
+    the members and the ``probes`` (default every probe in the table), of one ``variable``
+    (the point probes' ``pressure`` by default; ``sensor_pressure``: the sensor faces)."""
+    keep = table["after_ramp"].astype(bool) & (table["variable"] == variable)
     if probes is not None:
         keep &= table["probe"].isin(list(probes))
     values = table.loc[keep, "peak_pressure"].to_numpy(float)

@@ -228,7 +228,8 @@ def _irregular(ds, scene) -> dict[str, float]:
     """``impacts_found``: the impacts after the motion's ramp over every probe
     (:func:`run_impact_table`), and ``impact_rate`` (1/s): them per probe and
     second of sea state after the ramp."""
-    table = run_impact_table(ds, dict.fromkeys(RUN_COLUMNS[:-1], ""))
+    table = run_impact_table(ds, dict.fromkeys(RUN_COLUMNS[:-2], ""))
+    table = table[table["variable"] == "pressure"]
     found = float(table["after_ramp"].sum()) if len(table) else 0.0
     t = ds["time"].to_numpy()
     probes = int(ds.sizes.get("probe", 0))
@@ -791,7 +792,8 @@ def irregular_statistics(ds) -> pd.DataFrame:
     median and 90 % point of the impact peaks after the ramp, pooled over the probes, the median
     impulse and rise time (:func:`run_impact_table`); NaN without an impact.  The
     distributions fitted to the members' impacts pooled: :mod:`study.loads`."""
-    table = run_impact_table(ds, dict.fromkeys(RUN_COLUMNS[:-1], ""))
+    table = run_impact_table(ds, dict.fromkeys(RUN_COLUMNS[:-2], ""))
+    table = table[table["variable"] == "pressure"]
     after = table[table["after_ramp"].astype(bool)] if len(table) else table
 
     def quantile(column, q):
@@ -922,7 +924,7 @@ def add_benchmark(summary: dict[str, Any], benchmark_tsv: str) -> dict[str, Any]
 
 #: columns of a run's impact table: the run's identity, the probe, the impact
 #: (:data:`solver.analysis.impacts.IMPACT_TABLE_COLUMNS`) and ``after_ramp``
-RUN_COLUMNS = ["case", "ensemble", "member", "method", "l0_mm", "probe"]
+RUN_COLUMNS = ["case", "ensemble", "member", "method", "l0_mm", "probe", "variable"]
 IMPACT_COLUMNS = [*RUN_COLUMNS, *impacts.IMPACT_TABLE_COLUMNS, "after_ramp"]
 
 
@@ -947,7 +949,9 @@ def run_impact_table(
     ds, identity: dict, declustering_periods: float = DECLUSTERING_PERIODS
 ) -> pd.DataFrame:
     """Every impact of every probe of the run ``ds`` (:data:`IMPACT_COLUMNS`), ``identity``
-    the values of :data:`RUN_COLUMNS` but ``probe``.  The rule is the run's
+    the values of :data:`RUN_COLUMNS` but ``probe`` and ``variable``: the point probes
+    (``pressure``) and the sensor faces (``sensor_pressure``, where the scene has
+    ``outputs.sensor_faces``).  The rule is the run's
     (:func:`impact_rule`: the threshold rho g h of the fill, the shortest impact)
     with the wet spells merged over ``declustering_periods`` forcing periods; the peak is that of
     the probe as a 20 kHz sensor records it (:func:`solver.analysis.impacts.sensor_record`).
@@ -956,15 +960,26 @@ def run_impact_table(
     rule = impact_rule(ds, declustering_periods)
     end_of_ramp = ramp_end(scene)
     tables = []
-    for probe in ds["probe"].values if "probe" in ds.dims else []:
-        t, p = _probe_series(ds, str(probe))
+    # the point probes, and the sensor faces where the run has them (outputs.sensor_faces:
+    # the face mean, the sensor model of solver.probes.sensor_pressure)
+    series = (
+        [("pressure", "probe", str(p)) for p in ds["probe"].values] if "probe" in ds.dims else []
+    )
+    if "sensor_pressure" in ds and "sensor" in ds.dims:
+        series += [("sensor_pressure", "sensor", str(s)) for s in ds["sensor"].values]
+    for variable, dim, name in series:
+        t = ds["time"].values.astype(float)
+        p = ds[variable].sel({dim: name}).values.astype(float)
+        finite = np.isfinite(p)
+        t, p = t[finite], p[finite]
         if t.size < 10:
             continue
         table = impacts.impact_table(t, p, **rule)
         if not len(table):
             continue
-        table.insert(0, "probe", str(probe))
-        for key in reversed(RUN_COLUMNS[:-1]):
+        table.insert(0, "variable", variable)
+        table.insert(0, "probe", name)
+        for key in reversed(RUN_COLUMNS[:-2]):
             table.insert(0, key, identity[key])
         table["after_ramp"] = table["start"] >= end_of_ramp
         tables.append(table)
