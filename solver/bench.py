@@ -453,6 +453,29 @@ def tolerance_effect(spec=None):
 PRODUCT_STATE = {"scene": SCENE, "t": 5.2, "method": "original", "spacings": [0.005, 0.0025]}
 
 
+def _violent_state(l0, method=None, state=None):
+    """The simulation of :data:`PRODUCT_STATE` (updated by ``state``) run to its ``t`` at ``l0``
+    with ``method`` (default the state's), and the state's spec."""
+    from solver.scene import load_scene
+    from solver.simulation import Simulation
+
+    spec = {**PRODUCT_STATE, **(state or {})}
+    scene = load_scene(
+        spec["scene"],
+        [
+            f"resolution.l0={l0}",
+            f"method={method or spec['method']}",
+            "snapshots=[]",
+            "outputs={}",
+            f"time.end={spec['t']}",
+            f"time.output_interval={spec['t'] / 4:.9g}",
+        ],
+    )
+    sim = Simulation(scene)
+    sim.run()
+    return sim, spec
+
+
 def _time_kernel(kernel, args, calls, repeats):
     """The best over ``repeats`` of the mean wall time (s) of ``calls`` calls of ``kernel``."""
     kernel(*args)  # compiled
@@ -477,23 +500,8 @@ def product_records(l0, threads=(1, 2), state=None, calls=200, repeats=5):
 
     from solver.pressure.linsolve.cg import _cg_direction
     from solver.pressure.linsolve.deflated_cg import _deflated_direction
-    from solver.scene import load_scene
-    from solver.simulation import Simulation
 
-    spec = {**PRODUCT_STATE, **(state or {})}
-    scene = load_scene(
-        spec["scene"],
-        [
-            f"resolution.l0={l0}",
-            f"method={spec['method']}",
-            "snapshots=[]",
-            "outputs={}",
-            f"time.end={spec['t']}",
-            f"time.output_interval={spec['t'] / 4:.9g}",
-        ],
-    )
-    sim = Simulation(scene)
-    sim.run()
+    sim, spec = _violent_state(l0, state=state)
     method, solver = sim.method, sim.method.poisson
     diag, start, row_len, col, val = method.diag, sim.start, method.row_len, method.col, method.val
     n = diag.shape[0]
@@ -574,23 +582,8 @@ def kernel_records(l0, method="original", steps=500, state=None):
     import numba
 
     from solver import output
-    from solver.scene import load_scene
-    from solver.simulation import Simulation
 
-    spec = {**PRODUCT_STATE, **(state or {})}
-    scene = load_scene(
-        spec["scene"],
-        [
-            f"resolution.l0={l0}",
-            f"method={method}",
-            "snapshots=[]",
-            "outputs={}",
-            f"time.end={spec['t']}",
-            f"time.output_interval={spec['t'] / 4:.9g}",
-        ],
-    )
-    sim = Simulation(scene)
-    sim.run()
+    sim, spec = _violent_state(l0, method, state)
     timers = dict.fromkeys(output.TIMERS, 0.0)
     t, vmax = sim.loop.t, sim.loop.vmax
     for _ in range(5):  # compiled

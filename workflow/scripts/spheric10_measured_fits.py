@@ -8,7 +8,7 @@ from study import loads
 
 sm = snakemake  # noqa: F821
 table = distributions.grouped_fit_table(
-    experiments.spheric10_measured_peaks(), **loads._options(dict(sm.params.settings))
+    experiments.spheric10_measured_peaks(), **loads.fit_options(dict(sm.params.settings))
 )
 table.to_csv(sm.output[0], index=False)
 with open(sm.log[0], "w", encoding="utf-8") as log:

@@ -70,14 +70,14 @@ def run_overrides(case: dict[str, Any], method: str, l0_mm: float) -> list[str]:
 
     base = list(case.get("set", [])) + [f"method={method}"]
     member = int(case.get("member", 0))
+    # a member's overrides change neither the tank, the fill, the period nor the snapshots
+    # that the rest reads from the scene
     scene = load_scene(case["scene"], base)
     if member and scene["motion"]["kind"] in IRREGULAR_MOTIONS:
         # a realization of the sea state: the scene's seed plus the member's index
         base += [f"motion.seed={int(scene['motion']['seed']) + member}"]
-        scene = load_scene(case["scene"], base)
     elif member:  # an ensemble member: the same scene with its fluid particles displaced
         base += [f"fluid.perturbation={ENSEMBLE_PERTURBATION:g}", f"fluid.seed={member}"]
-        scene = load_scene(case["scene"], base)
     extra = []
     period = None
     if case.get("resonance"):

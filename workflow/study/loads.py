@@ -57,7 +57,7 @@ def pooled_peaks(table: pd.DataFrame, probes=None, variable="pressure") -> np.nd
     return values[np.isfinite(values)]
 
 
-def _options(settings: dict) -> dict:
+def fit_options(settings: dict) -> dict:
     """The keywords of :func:`solver.analysis.loads.fit` from the study's ``load_statistics``."""
     return {
         "confidence": float(settings.get("confidence", 0.9)),
@@ -82,7 +82,7 @@ def family_fits(peaks: np.ndarray, settings: dict, seed: int = 0) -> dict[str, l
         )
         try:
             out[family] = loads.fit(
-                peaks, family, seed=seed, threshold=threshold, **_options(settings)
+                peaks, family, seed=seed, threshold=threshold, **fit_options(settings)
             )
         except ValueError:
             continue

@@ -215,8 +215,7 @@ def impact_rule(ds, declustering_periods: float = DECLUSTERING_PERIODS) -> dict[
     longest = float(np.nanmax(ds["dt"].to_numpy())) if "dt" in ds and ds["dt"].size else 0.0
     scene = _scene_of(ds)
     rule = {"min_duration": max(impacts.MIN_DURATION, 2.0 * longest)}
-    # the peak period of an irregular motion (solver.motion.irregular)
-    period = scene["motion"].get("period") or scene["motion"].get("peak_period")
+    period = forcing_period(scene)  # the peak period of an irregular motion
     if period:
         rule["merge_gap"] = max(impacts.MERGE_GAP, float(period) * float(declustering_periods))
     depth = max(block["y1"] for block in scene["fluid"]["blocks"])
