@@ -122,3 +122,28 @@ def test_an_unknown_source_name_gives_one_line_naming_the_allowed_ones():
         sources.source_term("divergence")
     message = str(error.value)
     assert "\n" not in message and "divergence" in message and "paper" in message
+
+
+def test_row_product_is_the_row_dot_product_for_even_odd_and_empty_rows():
+    """``row_product`` (two partial sums) equals ``val . x[col]`` over ``[begin, end)`` to
+    round-off, for rows of 0 to 7 entries, and reads nothing outside the row."""
+    import numba
+
+    from solver.pressure.linsolve.base import row_product
+
+    @numba.njit
+    def product(begin, end, col, val, x):
+        return row_product(begin, end, col, val, x)
+
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=20)
+    col = rng.integers(0, 20, size=12).astype(np.int32)
+    val = rng.normal(size=12)
+    for length in range(8):
+        begin = 2
+        end = begin + length
+        poisoned = val.copy()
+        poisoned[:begin] = np.nan
+        poisoned[end:] = np.nan
+        expected = float(np.dot(val[begin:end], x[col[begin:end]]))
+        assert product(begin, end, col, poisoned, x) == pytest.approx(expected, abs=1e-14)

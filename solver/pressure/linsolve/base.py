@@ -16,14 +16,33 @@ from numba import prange
 from solver.operators import SUM_FASTMATH
 
 
+@numba.njit(inline="always")
+def row_product(begin, end, col, val, x):
+    """``sum_{k in [begin, end)} val[k] x[col[k]]``, one row of a matrix product.
+
+    Two partial sums, the even and the odd entries: a single running sum makes every addition
+    wait for the one before (the latency of a floating-point add, about 4 cycles), which bound
+    the product at 1.3 ns per entry on the project's 2-core host; two independent chains let
+    the gathers overlap, 0.9 ns per entry (docs/performance.md, issue 38).
+    """
+    even = 0.0
+    odd = 0.0
+    k = begin
+    while k + 1 < end:
+        even += val[k] * x[col[k]]
+        odd += val[k + 1] * x[col[k + 1]]
+        k += 2
+    if k < end:
+        even += val[k] * x[col[k]]
+    return even + odd
+
+
 @numba.njit(parallel=True, cache=True, fastmath=SUM_FASTMATH)
 def _residual(diag, start, row_len, col, val, rhs, x, out):
     """``out = rhs - A x``; returns ``||out||^2``."""
     rr = 0.0
     for i in prange(diag.shape[0]):
-        s = diag[i] * x[i]
-        for k in range(start[i], start[i] + row_len[i]):
-            s += val[k] * x[col[k]]
+        s = diag[i] * x[i] + row_product(start[i], start[i] + row_len[i], col, val, x)
         ri = rhs[i] - s
         out[i] = ri
         rr += ri * ri

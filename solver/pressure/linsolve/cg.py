@@ -11,7 +11,7 @@ import numpy as np
 from numba import prange
 
 from solver.operators import SUM_FASTMATH
-from solver.pressure.linsolve.base import _prepare, _residual
+from solver.pressure.linsolve.base import _prepare, _residual, row_product
 
 
 @numba.njit(parallel=True, cache=True)
@@ -49,9 +49,7 @@ def _cg_direction(diag, start, row_len, col, val, beta, z, p, w):
     """
     pw = 0.0
     for i in prange(diag.shape[0]):
-        q = diag[i] * z[i]
-        for k in range(start[i], start[i] + row_len[i]):
-            q += val[k] * z[col[k]]
+        q = diag[i] * z[i] + row_product(start[i], start[i] + row_len[i], col, val, z)
         if beta == 0.0:
             wi = q
             pi = z[i]

@@ -9,7 +9,7 @@ import numpy as np
 from numba import prange
 
 from solver.operators import SUM_FASTMATH
-from solver.pressure.linsolve.base import LinearSolver, _prepare, _residual
+from solver.pressure.linsolve.base import LinearSolver, _prepare, _residual, row_product
 from solver.pressure.linsolve.cg import _cg_update, _jacobi
 from solver.pressure.linsolve.coarse_space import (
     _coarse_envelope,
@@ -52,9 +52,8 @@ def _deflated_direction(diag, agg, ext_start, row_len, az_len, ext_col, ext_val,
     pw = 0.0
     for i in prange(n):
         zi = v[i]
-        q = diag[i] * zi
-        for k in range(ext_start[i], ext_start[i] + row_len[i] + az_len[i]):
-            q += ext_val[k] * v[ext_col[k]]
+        begin = ext_start[i]
+        q = diag[i] * zi + row_product(begin, begin + row_len[i] + az_len[i], ext_col, ext_val, v)
         if agg[i] >= 0:
             zi += v[n + agg[i]]
         if beta == 0.0:
