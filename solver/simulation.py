@@ -28,7 +28,7 @@ from solver.geometry import build_particles, lattice_constants, tank_bounds
 from solver.kinds import DUMMY, FLUID, OUT
 from solver.methods import method_class
 from solver.motion import make_motion
-from solver.neighbours import cell_sort, max_displacement, neighbour_list
+from solver.neighbours import cell_sort, max_displacement, neighbour_lists
 from solver.operators import DIM
 from solver.scene import load_scene
 
@@ -68,6 +68,11 @@ class Simulation:
             max(self.lattice.re_number_density, self.lattice.re_gradient, self.lattice.re_laplacian)
             + self.skin
         )
+        # the near list: the radii of the number density and the gradient (the collision and
+        # stabilisation distances are shorter), a fifth of the Laplacian's area at 2.1 / 4 l0
+        self.near_radius = (
+            max(self.lattice.re_number_density, self.lattice.re_gradient) + self.skin
+        )
         self.dt_max, self.dt_min = time_step_limits(scene)
         speed_ref = self.speed_ref = reference_speed(scene)
         self.speed_cap = config.time.cfl * l0 / self.dt_min
@@ -101,16 +106,27 @@ class Simulation:
 
     # -- neighbour lists -------------------------------------------------------------------
     def _rebuild(self):
-        """Sort the particles by cell and build the neighbour list (radius re_max + skin)."""
+        """Sort the particles by cell and build the neighbour lists (radius re_max + skin, and
+        the near list of :meth:`neighbours`)."""
         order = cell_sort(self.position, self.list_radius)[0]
         owners = [(self, name) for name in self.permuted]
         owners += [(self.method, name) for name in self.method.permuted]
         for owner, name in owners:
             setattr(owner, name, np.ascontiguousarray(getattr(owner, name)[order]))
-        self.start, self.index = neighbour_list(self.position, self.kind, self.list_radius)
+        self.start, self.index, self.near_start, self.near_index = neighbour_lists(
+            self.position, self.kind, self.list_radius, self.near_radius
+        )
         self.method.on_rebuild()
         self.reference_position = self.position.copy()
         self.rebuilds += 1
+
+    def neighbours(self, re):
+        """The neighbour list ``(start, index)`` for a kernel of radius ``re`` (m): the near list
+        when ``re + skin`` is within its radius, else the full list.  Either holds every pair
+        closer than ``re`` until the next rebuild (:meth:`maybe_rebuild`)."""
+        if re + self.skin <= self.near_radius * (1.0 + 1e-12):
+            return self.near_start, self.near_index
+        return self.start, self.index
 
     def maybe_rebuild(self):
         """Rebuild the neighbour list if a particle moved more than half the skin (called by the

@@ -7,7 +7,7 @@ from conftest import L0, RE_LAP, RE_SMALL
 from solver import mps, operators, subflow
 from solver.geometry import kernel_weight, lattice_constants
 from solver.kinds import DUMMY, FLUID, WALL
-from solver.neighbours import cell_sort, neighbour_list
+from solver.neighbours import cell_sort, neighbour_list, neighbour_lists
 
 
 def test_kernel_eq2():
@@ -36,6 +36,47 @@ def test_neighbour_list_matches_brute_force():
         got = set(index[start[i] : start[i + 1]].tolist())
         want = set() if kind[i] == 2 else set(np.flatnonzero((d[i] < radius) & (d[i] > 0)))
         assert got == want
+
+
+def test_near_list_is_the_full_row_within_the_near_radius_in_order():
+    """Each row of the near list is the subsequence of the full row within ``near_radius``
+    (brute force), in the full row's order; the full list is that of ``neighbour_list``."""
+    rng = np.random.default_rng(4)
+    position = rng.uniform(0, 0.2, size=(500, 2))
+    kind = np.zeros(500, np.int8)
+    kind[::9] = 2
+    radius, near = 0.03, 0.014
+    start, index, near_start, near_index = neighbour_lists(position, kind, radius, near)
+    full_start, full_index = neighbour_list(position, kind, radius)
+    assert np.array_equal(start, full_start) and np.array_equal(index, full_index)
+    d = np.linalg.norm(position[:, None] - position[None], axis=2)
+    for i in range(500):
+        row = index[start[i] : start[i + 1]]
+        want = [j for j in row if d[i, j] < near]
+        assert near_index[near_start[i] : near_start[i + 1]].tolist() == want
+        assert len(want) == ((d[i] < near) & (d[i] > 0)).sum() * (kind[i] != 2)
+
+
+def test_simulation_gives_the_near_list_only_to_kernels_within_its_radius():
+    """``Simulation.neighbours(re)``: the near list for the number density, gradient and
+    collision radii, the full list for the Laplacian's; every pair closer than ``re`` is in
+    the list it gives."""
+    from solver.scene import load_scene
+    from solver.simulation import Simulation
+
+    sim = Simulation(load_scene("dambreak", ["resolution.l0=0.02"]))
+    lat = sim.lattice
+    assert sim.neighbours(lat.re_gradient)[1] is sim.near_index
+    assert sim.neighbours(lat.re_number_density)[1] is sim.near_index
+    assert sim.neighbours(0.5 * sim.l0)[1] is sim.near_index
+    assert sim.neighbours(lat.re_laplacian)[1] is sim.index
+    assert sim.near_index.shape[0] < 0.5 * sim.index.shape[0]
+    position = sim.position
+    d = np.linalg.norm(position[:, None] - position[None], axis=2)
+    start, index = sim.neighbours(lat.re_gradient)
+    for i in np.flatnonzero(sim.kind != DUMMY):
+        got = set(index[start[i] : start[i + 1]].tolist())
+        assert set(np.flatnonzero((d[i] < lat.re_gradient) & (d[i] > 0))) <= got
 
 
 def test_cell_sort_is_a_stable_permutation():
