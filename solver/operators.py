@@ -461,6 +461,7 @@ def poisson_row_at(
     val,
     higher_order=False,
     missing_n0=0.0,
+    velocity=None,
 ):
     """Row ``i`` of ``-lap P + shift P`` with the Laplacian of eq. (3) as a matrix.
 
@@ -484,6 +485,12 @@ def poisson_row_at(
     count as full): ``diag += coef max(missing_n0 - n_i, 0)``.  The missing part of the support
     is read as fluid at ``P = 0``; the entry vanishes in a full neighbourhood and grows
     continuously as it empties.
+
+    ``velocity`` (an (N, 2) array, or None): also the number-density rate of
+    :func:`number_density_rate_at` over the same pairs (non-dummy, ``0 < r < re``), from the
+    same distances, in the same loop (the stabilised method's mixed source; its own pass took
+    0.48 ms per step at 5 mm, issue 38).  Returns ``(diagonal, row length, rate)``, the rate 0
+    without ``velocity``.
     """
     xi = position[i, 0]
     yi = position[i, 1]
@@ -491,6 +498,7 @@ def poisson_row_at(
     m = start[i]
     missing = missing_n0 > 0.0
     n = 0.0
+    rate = 0.0
     for k in range(start[i], start[i + 1]):
         # branch-free (the outcome of each test below is a coin toss for the branch predictor):
         # a candidate outside the radius takes r = re, where w(re, re) = 0 exactly; every
@@ -513,9 +521,14 @@ def poisson_row_at(
         col[m] = j
         val[m] = -a
         m += 1 if entry & unknown[j] else 0
+        if velocity is not None:
+            du = velocity[j, 0] - velocity[i, 0]
+            dv = velocity[j, 1] - velocity[i, 1]
+            pair = re / (r2 * r) * (du * dx + dv * dy)
+            rate -= pair if entry else 0.0
     if missing and n < missing_n0:
         d += coef * (missing_n0 - n)
-    return d, m - start[i]
+    return d, m - start[i], rate
 
 
 @numba.njit(inline="always")

@@ -248,7 +248,7 @@ def test_shared_poisson_row_is_the_laplacian_of_eq3(lattice):
     unknown = np.ones(len(position), bool)
     col, val = np.zeros(len(index), np.int32), np.zeros(len(index))
     for i in np.flatnonzero(interior)[:20]:
-        diag, length = operators.poisson_row_at(
+        diag, length, _ = operators.poisson_row_at(
             i, position, kind, unknown, start, index, RE_LAP, RE_LAP**2, coef, 2.0, col, val
         )
         entries = slice(start[i], start[i] + length)
@@ -374,7 +374,7 @@ def test_pressure_system_divergence_and_rows_are_the_shared_ones(particles, corr
     assert np.allclose(rhs[unknown], -1000.0 * div[unknown] / 1e-3, rtol=1e-12, atol=1e-9 * scale)
     expected_col, expected_val = np.zeros(len(index), np.int32), np.zeros(len(index))
     for i in np.flatnonzero(unknown):
-        d, length = operators.poisson_row_at(
+        d, length, _ = operators.poisson_row_at(
             i, position, kind, unknown, start, index, RE_LAP, RE_LAP**2, coef, 2.0,
             expected_col, expected_val,
         )  # fmt: skip

@@ -179,7 +179,7 @@ def test_higher_order_laplacian_of_a_quadratic_on_the_lattice(lattice, normalise
     col, val = np.zeros(len(index), np.int32), np.zeros(len(index))
     p = position[:, 0] ** 2 + position[:, 1] ** 2
     for i in np.flatnonzero(interior)[:20]:
-        diag, length = operators.poisson_row_at(
+        diag, length, _ = operators.poisson_row_at(
             i,
             position,
             kind,

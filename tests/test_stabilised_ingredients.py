@@ -122,6 +122,49 @@ def test_mixed_source_terms(lattice):
     assert np.all(out == 0.0)
 
 
+def test_assembly_rate_is_the_mixed_source_rate_on_a_disordered_block():
+    """The Poisson assembly's rate (``assemble_poisson`` with ``velocity`` and ``rate``, the
+    stabilised method's mixed source) is ``mixed_source``'s ``Dn/Dt``: the same source to
+    round-off on a jittered block with walls and dummies, the same matrix as without it, and
+    ``rate`` 0 off the unknowns."""
+    rng = np.random.default_rng(5)
+    i, j = np.meshgrid(np.arange(14), np.arange(12), indexing="ij")
+    position = np.column_stack([i.ravel() * L0, j.ravel() * L0])
+    position += rng.uniform(-0.2, 0.2, position.shape) * L0
+    kind = np.full(len(position), FLUID, np.int8)
+    kind[j.ravel() < 2] = DUMMY
+    kind[j.ravel() == 2] = WALL
+    velocity = rng.normal(size=position.shape)
+    start, index = neighbour_list(position, kind, RE_LAP + 0.5 * L0)
+    n = len(position)
+    unknown = (kind != DUMMY) & (j.ravel() < 10)
+    density = rng.uniform(14.0, 16.0, n)
+
+    def assemble(with_rate):
+        diag, row_len = np.zeros(n), np.zeros(n, np.int64)
+        col, val = np.zeros(len(index) + 16, np.int32), np.zeros(len(index) + 16)
+        rate = np.full(n, np.nan)
+        pressure.assemble_poisson(
+            position, kind, unknown, start, index, RE_LAP, 2.0, 0.1, diag, row_len, col, val,
+            False, 0.0, velocity if with_rate else None, rate if with_rate else None,
+        )  # fmt: skip
+        return diag, row_len, rate
+
+    diag, row_len, rate = assemble(True)
+    plain_diag, plain_len, _ = assemble(False)
+    assert np.array_equal(diag, plain_diag) and np.array_equal(row_len, plain_len)
+    assert np.all(rate[~unknown] == 0.0) and np.abs(rate[unknown]).max() > 0.0
+    args = (1.0, 15.0, 1000.0, 1e-3, 0.02)
+    expected = np.full(n, np.nan)
+    pressure.mixed_source(
+        position, velocity, kind, unknown, start, index, RE_LAP, args[0], density, *args[1:],
+        expected,
+    )  # fmt: skip
+    got = np.full(n, np.nan)
+    pressure.mixed_source_from_rate(rate, kind, unknown, args[0], density, *args[1:], got)
+    assert np.allclose(got, expected, rtol=1e-12, atol=1e-9 * np.abs(expected).max())
+
+
 # -- the space potential particle ----------------------------------------------------------------
 def _half_lattice(rows=12, columns=16, dummy_rows=0):
     """A lattice with a free surface on top (and optional dummy rows at the bottom)."""

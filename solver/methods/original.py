@@ -182,6 +182,7 @@ class OriginalMethod(Method):
         else:
             coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
         shift = sim.density * m.compressibility / dt**2
+        rate = self.assembly_rate()
         pressure.assemble_poisson(
             sim.position,
             sim.kind,
@@ -197,6 +198,8 @@ class OriginalMethod(Method):
             self.val,
             higher_order,
             self.missing_weight_n0(),
+            None if rate is None else sim.velocity,
+            rate,
         )
         if shift == 0.0:
             pressure.pin_isolated_groups(
@@ -237,6 +240,12 @@ class OriginalMethod(Method):
         particles (a Dirichlet neighbour's entry is already on the diagonal); the stabilised
         method's ``free_surface: space_potential`` gives the Laplacian's ``n0``."""
         return 0.0
+
+    def assembly_rate(self):
+        """An array (length N) for the number-density rate that the Poisson assembly computes
+        in its pass (``rate`` of :func:`solver.pressure.assemble_poisson`), or None: eq. (6)
+        does not read it (the stabilised method's mixed source does)."""
+        return None
 
     def fill_source(self, dt):
         """The right-hand side of eq. (6) in ``rhs``: the scene's ``mps.source``."""

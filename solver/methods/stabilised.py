@@ -34,6 +34,8 @@ the mixed source with the narrow divergence, the corrected and CMPS gradients (K
 2011, 2008), an exact projection ``D D^T`` and Fickian shifting (after Lind et al. 2012).
 """
 
+import numpy as np
+
 from solver import mps, pressure
 from solver.geometry import higher_order_laplacian_coefficient
 from solver.methods.original import OriginalMethod
@@ -127,6 +129,8 @@ class StabilisedMethod(OriginalMethod):
         self.hl_coefficient = higher_order_laplacian_coefficient(
             lat.l0, lat.re_laplacian, lat.n0_laplacian
         )
+        # Dn/Dt of the mixed source, written by the Poisson assembly of each step
+        self.number_density_rate = np.zeros(sim.position.shape[0])
 
     def symmetric_gradient(self):
         return self.sim.config.stabilised.pressure_gradient == "symmetric"
@@ -159,14 +163,10 @@ class StabilisedMethod(OriginalMethod):
         if st.source != "mixed":
             return super().fill_source(dt)
         lat = sim.lattice
-        pressure.mixed_source(
-            sim.position,
-            sim.velocity,
+        pressure.mixed_source_from_rate(
+            self.number_density_rate,
             sim.kind,
             self.unknown,
-            sim.start,
-            sim.index,
-            lat.re_laplacian,
             lat.n0_laplacian,
             self.number_density,
             lat.n0_number_density,
@@ -176,6 +176,14 @@ class StabilisedMethod(OriginalMethod):
             self.rhs,
         )
         return None
+
+    def assembly_rate(self):
+        """The mixed source's ``Dn/Dt`` (:func:`solver.pressure.sources.mixed_source`, over the
+        non-dummy neighbours within the Laplacian's radius at ``(r*, u*)``) from the Poisson
+        assembly's pass over the same pairs (``number_density_rate``)."""
+        if self.sim.config.stabilised.source != "mixed":
+            return None
+        return self.number_density_rate
 
     def after_correction(self, dt):
         """The dynamic stabilisation (:func:`solver.mps.dynamic_stabilisation`) when on.

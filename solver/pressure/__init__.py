@@ -35,7 +35,14 @@ from solver.pressure.poisson import (
     assemble_poisson,
     pin_isolated_groups,
 )
-from solver.pressure.sources import SOURCE_SCHEMA, SOURCES, mixed_source, mps_source, source_term
+from solver.pressure.sources import (
+    SOURCE_SCHEMA,
+    SOURCES,
+    mixed_source,
+    mixed_source_from_rate,
+    mps_source,
+    source_term,
+)
 from solver.pressure.surface import (
     free_surface,
     space_potential_unknowns,
@@ -59,6 +66,7 @@ __all__ = [
     "free_surface",
     "make_solver",
     "mixed_source",
+    "mixed_source_from_rate",
     "mps_source",
     "pcg_deflated",
     "pcg_jacobi",

@@ -46,6 +46,8 @@ def assemble_poisson(
     val,
     higher_order=False,
     missing_n0=0.0,
+    velocity=None,
+    rate=None,
 ):
     """CSR rows of ``-laplacian(P) + shift * P`` (eq. 3) for the unknowns; identity elsewhere.
 
@@ -57,14 +59,20 @@ def assemble_poisson(
 
     ``col``/``val`` have the capacity of the neighbour list: row ``i`` uses the slots
     ``start[i] .. start[i] + row_len[i]``.
+
+    With ``velocity`` and ``rate`` (length N) given, ``rate[i]`` is also the number-density
+    rate ``Dn_i/Dt`` of :func:`solver.operators.number_density_rate_at` over the non-dummy
+    neighbours within ``re`` on the unknowns (0 elsewhere), from the same pass.
     """
     re2 = re * re
     for i in prange(position.shape[0]):
         row_len[i] = 0
         if not unknown[i]:
             diag[i] = 1.0
+            if rate is not None:
+                rate[i] = 0.0
             continue
-        diag[i], row_len[i] = poisson_row_at(
+        diag[i], row_len[i], dndt = poisson_row_at(
             i,
             position,
             kind,
@@ -79,7 +87,10 @@ def assemble_poisson(
             val,
             higher_order,
             missing_n0,
+            velocity,
         )
+        if rate is not None:
+            rate[i] = dndt
 
 
 @numba.njit(cache=True)

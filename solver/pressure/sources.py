@@ -64,8 +64,6 @@ def mixed_source(
     ``gamma``, the mixing of Tanaka & Masunaga (2010, J. Comput. Phys. 229, 4279-4290) that
     keeps the density from drifting (``n*`` and ``n0`` of eq. 5).
     """
-    rate = density / (rate_n0 * dt)
-    deviation = gamma * density / (dt * dt * n0)
     re2 = rate_radius * rate_radius
     for i in prange(position.shape[0]):
         if not unknown[i] or kind[i] == DUMMY:
@@ -74,7 +72,29 @@ def mixed_source(
         dndt = number_density_rate_at(
             i, position, velocity, kind, NON_DUMMY, start, index, rate_radius, re2
         )
-        out[i] = rate * dndt + deviation * (number_density[i] - n0)
+        out[i] = _mixed_source_at(dndt, number_density[i], rate_n0, n0, density, dt, gamma)
+
+
+@numba.njit(inline="always")
+def _mixed_source_at(dndt, number_density, rate_n0, n0, density, dt, gamma):
+    """:func:`mixed_source` of one unknown from its rate ``Dn/Dt`` and number density."""
+    return density / (rate_n0 * dt) * dndt + gamma * density / (dt * dt * n0) * (
+        number_density - n0
+    )
+
+
+@numba.njit(parallel=True, cache=True)
+def mixed_source_from_rate(
+    rate, kind, unknown, rate_n0, number_density, n0, density, dt, gamma, out
+):
+    """:func:`mixed_source` from the rates ``Dn_i/Dt`` that the Poisson assembly computed in
+    its pass over the same pairs (:func:`solver.pressure.poisson.assemble_poisson` with
+    ``velocity`` and ``rate``, the Laplacian's radius)."""
+    for i in prange(rate.shape[0]):
+        if not unknown[i] or kind[i] == DUMMY:
+            out[i] = 0.0
+            continue
+        out[i] = _mixed_source_at(rate[i], number_density[i], rate_n0, n0, density, dt, gamma)
 
 
 #: the source terms of eq. (6) by name (signature in the module docstring)
