@@ -498,10 +498,31 @@ def product_records(l0, threads=(1, 2), state=None, calls=200, repeats=5):
     (:meth:`solver.simulation.Simulation._rebuild`)."""
     import numba
 
+    sim, spec = _violent_state(l0, state=state)
+    records = []
+    for count in threads:
+        numba.set_num_threads(count)
+        timing = _product_timing(sim, calls, repeats)
+        records.append(
+            {
+                "table": "product",
+                "scene": spec["scene"],
+                "method": spec["method"],
+                "l0": l0,
+                "t": spec["t"],
+                "threads": numba.get_num_threads(),
+                **timing,
+            }
+        )
+    return records
+
+
+def _product_timing(sim, calls=200, repeats=5):
+    """The product kernels' times on the system the method's solver holds now (the fields of a
+    :func:`product_records` record from ``rows`` on)."""
     from solver.pressure.linsolve.cg import _cg_direction
     from solver.pressure.linsolve.deflated_cg import _deflated_direction
 
-    sim, spec = _violent_state(l0, state=state)
     method, solver = sim.method, sim.method.poisson
     diag, start, row_len, col, val = method.diag, sim.start, method.row_len, method.col, method.val
     n = diag.shape[0]
@@ -511,42 +532,125 @@ def product_records(l0, threads=(1, 2), state=None, calls=200, repeats=5):
     rng = np.random.default_rng(0)
     v = rng.normal(size=n + solver.n_aggregates)
     z = v[:n].copy()
-    records = []
-    for count in threads:
-        numba.set_num_threads(count)
-        deflated = _time_kernel(
-            _deflated_direction,
-            (diag, solver.agg, extended_start, row_len, solver.az_len, extended_col,
-             extended_val, 0.5, v, np.zeros(n), np.zeros(n)),
-            calls,
-            repeats,
-        )  # fmt: skip
-        plain = _time_kernel(
-            _cg_direction,
-            (diag, start, row_len, col, val, 0.5, z, np.zeros(n), np.zeros(n)),
-            calls,
-            repeats,
-        )
-        records.append(
-            {
-                "table": "product",
-                "scene": spec["scene"],
-                "method": spec["method"],
-                "l0": l0,
-                "t": spec["t"],
-                "threads": numba.get_num_threads(),
-                "rows": n,
-                "entries": entries,
-                "entries_per_row": entries / n,
-                "az_entries": az_entries,
-                "deflated_us": 1e6 * deflated,
-                "deflated_ns_per_entry": 1e9 * deflated / entries,
-                "deflated_ns_per_extended_entry": 1e9 * deflated / (entries + az_entries),
-                "jacobi_us": 1e6 * plain,
-                "jacobi_ns_per_entry": 1e9 * plain / entries,
-            }
-        )
-    return records
+    deflated = _time_kernel(
+        _deflated_direction,
+        (diag, solver.agg, extended_start, row_len, solver.az_len, extended_col,
+         extended_val, 0.5, v, np.zeros(n), np.zeros(n)),
+        calls,
+        repeats,
+    )  # fmt: skip
+    plain = _time_kernel(
+        _cg_direction, (diag, start, row_len, col, val, 0.5, z, np.zeros(n), np.zeros(n)), calls,
+        repeats,
+    )  # fmt: skip
+    return {
+        "rows": n,
+        "entries": entries,
+        "entries_per_row": entries / n,
+        "az_entries": az_entries,
+        "deflated_us": 1e6 * deflated,
+        "deflated_ns_per_entry": 1e9 * deflated / entries,
+        "deflated_ns_per_extended_entry": 1e9 * deflated / (entries + az_entries),
+        "jacobi_us": 1e6 * plain,
+        "jacobi_ns_per_entry": 1e9 * plain / entries,
+    }
+
+
+#: what one call of each compiled kernel of a step scans (:func:`kernel_records`' pass table):
+#: ``(rows, passes)``.  ``full``: the neighbour list (radius re_max + skin), ``near``: the near
+#: list (:meth:`solver.simulation.Simulation.neighbours`), ``search``: the cell search of a list
+#: build (a count and a fill), ``matrix``: the rows of the pressure matrix (the CG solve's
+#: passes are counted from its iterations), ``coarse``: the rows of ``A Z`` only (a few entries
+#: per row), ``particles``: one value per particle, no pairs (not a pass)
+KERNEL_PASSES = {
+    "explicit_step": ("full", 1),
+    "collide": ("near", 1),
+    "number_density": ("near", 1),
+    "assemble_poisson": ("full", 1),
+    "correct": ("near", 1),
+    "dynamic_stabilisation": ("near", 1),
+    "mixed_source": ("full", 1),
+    "neighbour_lists": ("search", 2),
+    "predict": ("full", 1),
+    "pressure_system": ("full", 1),
+    "project": ("near", 1),
+    "extrapolate_band": ("full", 1),
+    "surface_set": ("near", 1),
+    "relax_towards_smoothed_particles": ("near", 1),
+    "aggregate": ("matrix", 2),
+    "_coarse_rows": ("matrix", 1),
+    "_overflow_rows": ("matrix", 0),
+    "_coarse_envelope": ("coarse", 1),
+    "_coarse_matrix": ("coarse", 1),
+    "pcg_deflated": ("matrix", None),
+    "pcg_jacobi": ("matrix", None),
+    "pin_isolated_groups": ("matrix", 2),
+    "cell_sort": ("particles", 0),
+    "free_surface": ("particles", 0),
+    "space_potential_unknowns": ("particles", 0),
+    "mps_source": ("particles", 0),
+    "mixed_source_from_rate": ("particles", 0),
+    "wall_surface": ("particles", 0),
+    "max_displacement": ("particles", 0),
+    "_members_unknown": ("particles", 0),
+    "add_pressure_history": ("particles", 0),
+    "reset_runaways": ("particles", 0),
+    "limit_speed": ("particles", 0),
+    "relax_towards_particles": ("particles", 0),
+    "relax_mean_towards_particles": ("particles", 0),
+}
+
+#: matrix passes of one CG solve besides one product per iteration: the residual at the start
+#: and at the end and the first search direction
+SOLVE_EXTRA_PASSES = 3
+
+
+def pass_record(records, solves_per_step, products_per_step, candidates, product):
+    """The summary of a method's :func:`kernel_records` (``table: "passes"``): passes per step
+    by what they scan (:data:`KERNEL_PASSES`; a CG solve makes one matrix pass per iteration
+    and :data:`SOLVE_EXTRA_PASSES`), the pair kernels' nanoseconds per candidate they scan
+    (``candidates``: entries of the full and the near list) and the product's nanoseconds per
+    matrix entry (``product``, :func:`_product_timing` on the step's last system).  A kernel
+    that :data:`KERNEL_PASSES` does not know is listed in ``unclassified``."""
+    step = records[0]
+    passes = {"full": 0.0, "near": 0.0, "search": 0.0, "matrix": 0.0, "coarse": 0.0}
+    pair_ms = 0.0
+    unclassified = []
+    for record in records[1:]:
+        rows, count = KERNEL_PASSES.get(record["kernel"], (None, 0))
+        if rows is None:
+            unclassified.append(record["kernel"])
+            continue
+        if rows == "particles":
+            continue
+        if count is None:  # a solve: its iterations
+            passes[rows] += products_per_step
+        else:
+            passes[rows] += count * record["calls_per_step"]
+        if rows in ("full", "near"):
+            pair_ms += record["ms_per_step"]
+    scanned = passes["full"] * candidates["full"] + passes["near"] * candidates["near"]
+    return {
+        **{key: step[key] for key in ("method", "l0", "t", "steps", "threads")},
+        "table": "passes",
+        "kernel": "passes",
+        "step_ms": step["ms_per_step"],
+        "full_list_passes": passes["full"],
+        "near_list_passes": passes["near"],
+        "search_passes": passes["search"],
+        "matrix_passes": passes["matrix"],
+        "coarse_passes": passes["coarse"],
+        "pair_passes": passes["full"] + passes["near"] + passes["search"],
+        "passes": sum(passes.values()),
+        "solves_per_step": solves_per_step,
+        "candidates_full": candidates["full"],
+        "candidates_near": candidates["near"],
+        "pair_ns_per_candidate": 1e6 * pair_ms / scanned if scanned else float("nan"),
+        "product_ns_per_entry": product["deflated_ns_per_entry"],
+        "product_ns_per_extended_entry": product["deflated_ns_per_extended_entry"],
+        "entries_per_row": product["entries_per_row"],
+        "unclassified": unclassified,
+    }
 
 
 def _compiled_kernel(filename, name):
@@ -575,7 +679,9 @@ def kernel_records(l0, method="original", steps=500, state=None):
     (``table: "kernel"``): its calls per step (a particle or pair loop called once per step is
     one pass), its time per step and its share of the step; kernels called inside other kernels
     (the CG iterations inside the solve) count with their caller.  The first record
-    (``kernel: "step"``) holds the step's time and the pressure iterations per step."""
+    (``kernel: "step"``) holds the step's time and the pressure iterations per step; the last
+    (``table: "passes"``, :func:`pass_record`) the passes per step and the nanoseconds per
+    candidate and per matrix entry."""
     import cProfile
     import pstats
 
@@ -590,11 +696,19 @@ def kernel_records(l0, method="original", steps=500, state=None):
         t, vmax, _, _ = _advance(sim, t, vmax, timers)
     profile = cProfile.Profile()
     iterations = []
+    products = 0
+    solves = 0
+    candidates = {"full": 0, "near": 0}
     started = time.perf_counter()
     profile.enable()
     for _ in range(steps):
         t, vmax, it, _ = _advance(sim, t, vmax, timers)
         iterations.append(it)
+        for report in sim.method.solves():
+            products += report.iterations + SOLVE_EXTRA_PASSES
+            solves += 1
+        candidates["full"] += sim.index.shape[0]
+        candidates["near"] += sim.near_index.shape[0]
     profile.disable()
     elapsed = time.perf_counter() - started
     base = {"table": "kernel", "method": method, "l0": l0, "t": spec["t"], "steps": steps,
@@ -624,7 +738,23 @@ def kernel_records(l0, method="original", steps=500, state=None):
                 "share": tottime / elapsed,
             }
         )
+    candidates = {key: value / steps for key, value in candidates.items()}
+    product = _product_timing(sim)
+    records.append(pass_record(records, solves / steps, products / steps, candidates, product))
     return records
+
+
+def _passes_line(record):
+    return (
+        f"{record['method']:10s} {record['l0'] * 1e3:5.2f} mm passes/step: "
+        f"{record['full_list_passes']:.1f} full list + {record['near_list_passes']:.1f} near "
+        f"list + {record['search_passes']:.1f} search + {record['matrix_passes']:.1f} matrix "
+        f"({record['solves_per_step']:.0f} solves) + {record['coarse_passes']:.1f} A Z = "
+        f"{record['passes']:.1f}; pairs {record['pair_ns_per_candidate']:.2f} ns/candidate "
+        f"(lists of {record['candidates_full']:.0f} and {record['candidates_near']:.0f}); product "
+        f"{record['product_ns_per_entry']:.2f} ns/entry; step {record['step_ms']:.2f} ms"
+        + (f"; unclassified: {', '.join(record['unclassified'])}" if record["unclassified"] else "")
+    )
 
 
 def _kernel_line(record):
@@ -703,7 +833,8 @@ def main(args):
         for l0 in spacings:
             for method in METHODS:
                 for record in kernel_records(l0, method):
-                    print(json.dumps(record) if args.json else _kernel_line(record), flush=True)
+                    line = _passes_line if record["table"] == "passes" else _kernel_line
+                    print(json.dumps(record) if args.json else line(record), flush=True)
         return 0
     if getattr(args, "products", False):
         spacings = PRODUCT_STATE["spacings"][:1] if args.quick else PRODUCT_STATE["spacings"]

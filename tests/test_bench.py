@@ -140,12 +140,37 @@ def test_kernel_records_split_a_step_into_its_compiled_passes():
     from Python, each with its calls per step; the shares of the kernels add up to at most the
     step, and the original step's passes are there once per step."""
     records = bench.kernel_records(0.012, "original", steps=6, state={"t": 0.3})
-    step, kernels = records[0], {r["kernel"]: r for r in records[1:]}
+    step, kernels = records[0], {r["kernel"]: r for r in records[1:-1]}
     assert step["kernel"] == "step" and step["share"] == 1.0 and step["ms_per_step"] > 0
     assert step["pressure_iterations_per_step"] >= 0
     for name in ("assemble_poisson", "number_density", "explicit_step", "correct"):
         assert kernels[name]["calls_per_step"] == pytest.approx(1.0), name
-    assert sum(r["share"] for r in records[1:]) <= 1.0
-    assert all(r["table"] == "kernel" and r["steps"] == 6 for r in records)
+    assert sum(r["share"] for r in records[1:-1]) <= 1.0
+    assert all(r["table"] == "kernel" and r["steps"] == 6 for r in records[:-1])
     assert not bench._compiled_kernel(bench.__file__, "kernel_records")
     json.dumps(records)
+
+
+@pytest.mark.parametrize("method", ["original", "subflow", "stabilised"])
+def test_pass_table_counts_every_kernel_of_a_step(method):
+    """The pass table (issue 38, the last record of the kernel table): every compiled kernel
+    of the step is classified (KERNEL_PASSES); the original step scans the full list twice
+    (the explicit step, the assembly) and the near list three times (collisions, number
+    density, gradient); the matrix passes are the solves' iterations plus their set-up, so at
+    least the MPS iterations; the nanoseconds per candidate and per entry are positive."""
+    records = bench.kernel_records(0.012, method, steps=6, state={"t": 0.3})
+    passes = records[-1]
+    assert passes["table"] == "passes" and passes["method"] == method
+    assert passes["unclassified"] == []
+    assert passes["matrix_passes"] >= records[0]["pressure_iterations_per_step"] + 3
+    assert passes["solves_per_step"] == (2 if method == "subflow" else 1)
+    if method == "original":
+        assert passes["full_list_passes"] == pytest.approx(2.0)
+        assert passes["near_list_passes"] == pytest.approx(3.0)
+    assert 0 < passes["candidates_near"] < passes["candidates_full"]
+    assert passes["pair_ns_per_candidate"] > 0 and passes["product_ns_per_entry"] > 0
+    assert passes["passes"] == pytest.approx(
+        sum(passes[k] for k in ("full_list_passes", "near_list_passes", "search_passes",
+                                "matrix_passes", "coarse_passes"))
+    )  # fmt: skip
+    json.dumps(passes)
