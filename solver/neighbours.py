@@ -53,8 +53,9 @@ def cell_sort(position, cell_size):
 
 #: the search grid has cells of ``radius / SEARCH_SUBCELLS``: a particle scans
 #: ``(2 SEARCH_SUBCELLS + 1)^2`` cells, ``(2 + 1 / SEARCH_SUBCELLS)^2 radius^2`` of area
-#: (``9 radius^2`` with cells of one radius)
-SEARCH_SUBCELLS = 2
+#: (``9 radius^2`` with cells of one radius).  3: 1.01 ms per build of both lists at 5 mm on the
+#: violent state against 1.08-1.11 with 2 and 1.03 with 4 (issue 38)
+SEARCH_SUBCELLS = 3
 
 
 @numba.njit(parallel=True, cache=True)
