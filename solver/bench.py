@@ -578,6 +578,7 @@ KERNEL_PASSES = {
     "surface_set": ("near", 1),
     "relax_towards_smoothed_particles": ("near", 1),
     "aggregate": ("matrix", 2),
+    "repair_aggregates": ("matrix", 1),
     "_coarse_rows": ("matrix", 1),
     "_overflow_rows": ("matrix", 0),
     "_coarse_envelope": ("coarse", 1),

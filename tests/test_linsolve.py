@@ -147,3 +147,33 @@ def test_row_product_is_the_row_dot_product_for_even_odd_and_empty_rows():
         poisoned[end:] = np.nan
         expected = float(np.dot(val[begin:end], x[col[begin:end]]))
         assert product(begin, end, col, poisoned, x) == pytest.approx(expected, abs=1e-14)
+
+
+def test_repaired_aggregates_partition_the_new_unknowns_and_solve_to_tolerance():
+    """``keep_coarse_space="repair"``: after the unknowns change (the top row joins them, then
+    leaves again), the kept aggregates cover exactly the new unknowns with rows, are numbered
+    0 .. na - 1 with none empty, keep together the members that stay, and the deflated solve
+    reaches its tolerance on the new system."""
+    from solver.pressure.linsolve.deflated_cg import DeflatedCG
+
+    nx, ny = 12, 10
+    solver = DeflatedCG(nx * ny)
+    solver.setup(*_poisson_2d(nx, ny, dirichlet_row=True))
+    for dirichlet_row in (False, True):
+        before = solver.agg.copy()
+        system = _poisson_2d(nx, ny, dirichlet_row=dirichlet_row)
+        solver.setup(*system, keep_coarse_space="repair")
+        row_len, unknown, agg = system[2], system[5], solver.agg
+        members = unknown & (row_len > 0)
+        assert np.all(agg[members] >= 0) and np.all(agg[~members] == -1)
+        assert sorted(set(agg[members].tolist())) == list(range(solver.n_aggregates))
+        stayed = np.flatnonzero(members & (before >= 0))
+        same_before = before[stayed][:, None] == before[stayed][None, :]
+        same_after = agg[stayed][:, None] == agg[stayed][None, :]
+        assert np.array_equal(same_before, same_after)
+        assert solver.deflate
+        rhs = np.where(unknown, 1.0, 0.0)
+        x = np.zeros(nx * ny)
+        _, residual = solver.solve(rhs, x, 1e-10, 500)
+        assert residual <= 1e-10
+        assert np.linalg.norm(rhs - _product(*system[:5], x)) <= 1e-9 * np.linalg.norm(rhs)

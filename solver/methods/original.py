@@ -138,6 +138,7 @@ class OriginalMethod(Method):
         self.col = np.zeros(0, np.int32)
         self.val = np.zeros(0)
         self.n_surface = 0
+        self.rebuilds_at_setup = -1  # the list build of the last set-up of eq. (6)
         self.n_collided = 0
         self.iterations = 0
         self.residual = 0.0
@@ -161,7 +162,8 @@ class OriginalMethod(Method):
 
         Sets ``iterations`` and ``residual``.  The sub-flow solve of the same step (eq. 10)
         then sets up the same solver object again, keeping the deflation aggregates of this
-        set-up.
+        set-up; the next step's set-up repairs them for its unknowns unless the neighbour list
+        was rebuilt (the particles reordered) in between.
         """
         sim = self.sim
         lat = sim.lattice
@@ -206,7 +208,19 @@ class OriginalMethod(Method):
                 self.unknown, self.diag, sim.start, self.row_len, self.col, self.val
             )
         self.fill_source(dt)
-        self.poisson.setup(self.diag, sim.start, self.row_len, self.col, self.val, self.unknown)
+        # between two list builds the particle order stays, so the deflation aggregates of the
+        # last step carry over, repaired for the new unknowns (half the aggregations)
+        same_order = sim.rebuilds == self.rebuilds_at_setup
+        self.rebuilds_at_setup = sim.rebuilds
+        self.poisson.setup(
+            self.diag,
+            sim.start,
+            self.row_len,
+            self.col,
+            self.val,
+            self.unknown,
+            keep_coarse_space="repair" if same_order else False,
+        )
         t1 = wallclock.perf_counter()
         self.iterations, self.residual = self.poisson.solve(
             self.rhs, sim.pressure, ps.tolerance, ps.max_iterations

@@ -80,7 +80,8 @@ class LinearSolver(ABC):
         """Take the system (``diag, start, row_len, col, val``) and its ``unknown`` rows.
 
         ``keep_coarse_space`` lets a solver with a coarse space keep the previous set-up's (the
-        sub-flow solve of a step after the MPS solve); solvers without one ignore it.  A solver
+        sub-flow solve of a step after the MPS solve; ``"repair"``: the next step's MPS solve
+        on the same particle order); solvers without one ignore it.  A solver
         that builds more extends this method and calls it first.
         """
         self.system = (diag, start, row_len, col, val)

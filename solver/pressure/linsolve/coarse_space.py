@@ -79,6 +79,49 @@ def aggregate(start, row_len, col, val, unknown, theta, agg, seed):
 
 
 @numba.njit(cache=True)
+def repair_aggregates(start, row_len, col, val, unknown, agg, seed):
+    """Carry the aggregates of an earlier set-up over to a system with other unknowns; returns
+    their number.
+
+    The particles that are no longer unknowns leave their aggregate; an unknown outside every
+    aggregate joins the aggregate of the neighbour it is most strongly coupled to
+    (``-a_ij`` largest), or starts one of its own if none of its neighbours has one; empty
+    aggregates are dropped and the others renumbered in their order.  Any partition of the
+    unknowns spans a valid deflation space (``A Z`` and ``Z^T A Z`` are formed from the new
+    matrix); this one costs one pass over the rows instead of :func:`aggregate`'s greedy pass.
+    ``seed`` is scratch (length N).
+    """
+    n = unknown.shape[0]
+    for i in range(n):
+        if agg[i] >= 0 and (not unknown[i] or row_len[i] == 0):
+            agg[i] = -1
+    for i in range(n):
+        if not unknown[i] or agg[i] >= 0 or row_len[i] == 0:
+            continue
+        best = -1
+        strongest = 0.0
+        for k in range(start[i], start[i] + row_len[i]):
+            c = agg[col[k]]
+            if c >= 0 and -val[k] > strongest:
+                strongest = -val[k]
+                best = c
+        agg[i] = best if best >= 0 else n + i  # a new aggregate, numbered below
+    # renumber: the aggregates in the order of their lowest member
+    seed[:] = False
+    na = 0
+    number = np.full(2 * n, -1, np.int64)
+    for i in range(n):
+        c = agg[i]
+        if c < 0:
+            continue
+        if number[c] < 0:
+            number[c] = na
+            na += 1
+        agg[i] = number[c]
+    return na
+
+
+@numba.njit(cache=True)
 def _members_unknown(agg, unknown):
     """Whether every particle in an aggregate (``agg >= 0``) is an unknown."""
     for i in range(agg.shape[0]):

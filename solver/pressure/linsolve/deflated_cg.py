@@ -21,6 +21,7 @@ from solver.pressure.linsolve.coarse_space import (
     _overflow_rows,
     _restrict,
     aggregate,
+    repair_aggregates,
 )
 from solver.pressure.linsolve.jacobi_cg import pcg_jacobi
 
@@ -223,10 +224,17 @@ class DeflatedCG(LinearSolver):
         set-up (any aggregation spans a valid deflation space: ``A Z`` and ``Z^T A Z`` are
         always formed from the new matrix) if each of their members is still an unknown.  The
         sub-flow solve of a step uses it with the aggregates of the MPS solve: its unknowns
-        include those of eq. (6)."""
+        include those of eq. (6).  ``keep_coarse_space="repair"`` keeps them in any case,
+        repaired for the new unknowns (:func:`repair_aggregates`; the particles must be in the
+        same order): the MPS solve between two list builds.  Measured on the 5 mm violent
+        state: 14.9 iterations per step either way, the aggregation 0.16 ms per step against
+        0.08 (issue 38)."""
         super().setup(diag, start, row_len, col, val, unknown)
         n = diag.shape[0]
-        if keep_coarse_space and self.extended is not None and _members_unknown(self.agg, unknown):
+        kept = self.extended is not None
+        if keep_coarse_space == "repair" and kept:
+            na = repair_aggregates(start, row_len, col, val, unknown, self.agg, self.seed)
+        elif keep_coarse_space is True and kept and _members_unknown(self.agg, unknown):
             na = self.n_aggregates
         else:
             na = aggregate(start, row_len, col, val, unknown, self.theta, self.agg, self.seed)
