@@ -557,48 +557,48 @@ def _product_timing(sim, calls=200, repeats=5):
 
 
 #: what one call of each compiled kernel of a step scans (:func:`kernel_records`' pass table):
-#: ``(rows, passes)``.  ``full``: the neighbour list (radius re_max + skin), ``near``: the near
+#: ``{rows: passes}``.  ``full``: the neighbour list (radius re_max + skin), ``near``: the near
 #: list (:meth:`solver.simulation.Simulation.neighbours`), ``search``: the cell search of a list
 #: build (a count and a fill), ``matrix``: the rows of the pressure matrix (the CG solve's
 #: passes are counted from its iterations), ``coarse``: the rows of ``A Z`` only (a few entries
 #: per row), ``particles``: one value per particle, no pairs (not a pass)
 KERNEL_PASSES = {
-    "explicit_step": ("full", 1),
-    "collide": ("near", 1),
-    "number_density": ("near", 1),
-    "assemble_poisson": ("full", 1),
-    "correct": ("near", 1),
-    "dynamic_stabilisation": ("near", 1),
-    "mixed_source": ("full", 1),
-    "neighbour_lists": ("search", 2),
-    "predict": ("full", 1),
-    "pressure_system": ("full", 1),
-    "project": ("near", 1),
-    "extrapolate_band": ("full", 1),
-    "surface_set": ("near", 1),
-    "relax_towards_smoothed_particles": ("near", 1),
-    "aggregate": ("matrix", 2),
-    "repair_aggregates": ("matrix", 1),
-    "_coarse_rows": ("matrix", 1),
-    "_overflow_rows": ("matrix", 0),
-    "_coarse_envelope": ("coarse", 1),
-    "_coarse_matrix": ("coarse", 1),
-    "pcg_deflated": ("matrix", None),
-    "pcg_jacobi": ("matrix", None),
-    "pin_isolated_groups": ("matrix", 2),
-    "cell_sort": ("particles", 0),
-    "free_surface": ("particles", 0),
-    "space_potential_unknowns": ("particles", 0),
-    "mps_source": ("particles", 0),
-    "mixed_source_from_rate": ("particles", 0),
-    "wall_surface": ("particles", 0),
-    "max_displacement": ("particles", 0),
-    "_members_unknown": ("particles", 0),
-    "add_pressure_history": ("particles", 0),
-    "reset_runaways": ("particles", 0),
-    "limit_speed": ("particles", 0),
-    "relax_towards_particles": ("particles", 0),
-    "relax_mean_towards_particles": ("particles", 0),
+    "explicit_step": {"full": 1},
+    "collide": {"near": 1},
+    "number_density": {"near": 1},
+    "assemble_poisson": {"full": 1},
+    "correct": {"near": 1},
+    "dynamic_stabilisation": {"near": 1},
+    "mixed_source": {"full": 1},
+    "neighbour_lists": {"search": 2},
+    "predict": {"full": 1},
+    "pressure_system": {"full": 1, "near": 1},
+    "project": {"near": 1},
+    "extrapolate_band": {"full": 1},
+    "surface_set": {"near": 1},
+    "relax_towards_smoothed_particles": {"near": 1},
+    "aggregate": {"matrix": 2},
+    "repair_aggregates": {"matrix": 1},
+    "_coarse_rows": {"matrix": 1},
+    "_overflow_rows": {"matrix": 0},
+    "_coarse_envelope": {"coarse": 1},
+    "_coarse_matrix": {"coarse": 1},
+    "pcg_deflated": {"matrix": None},
+    "pcg_jacobi": {"matrix": None},
+    "pin_isolated_groups": {"matrix": 2},
+    "cell_sort": {"particles": 0},
+    "free_surface": {"particles": 0},
+    "space_potential_unknowns": {"particles": 0},
+    "mps_source": {"particles": 0},
+    "mixed_source_from_rate": {"particles": 0},
+    "wall_surface": {"particles": 0},
+    "max_displacement": {"particles": 0},
+    "_members_unknown": {"particles": 0},
+    "add_pressure_history": {"particles": 0},
+    "reset_runaways": {"particles": 0},
+    "limit_speed": {"particles": 0},
+    "relax_towards_particles": {"particles": 0},
+    "relax_mean_towards_particles": {"particles": 0},
 }
 
 #: matrix passes of one CG solve besides one product per iteration: the residual at the start
@@ -618,17 +618,18 @@ def pass_record(records, solves_per_step, products_per_step, candidates, product
     pair_ms = 0.0
     unclassified = []
     for record in records[1:]:
-        rows, count = KERNEL_PASSES.get(record["kernel"], (None, 0))
-        if rows is None:
+        scans = KERNEL_PASSES.get(record["kernel"])
+        if scans is None:
             unclassified.append(record["kernel"])
             continue
-        if rows == "particles":
-            continue
-        if count is None:  # a solve: its iterations
-            passes[rows] += products_per_step
-        else:
-            passes[rows] += count * record["calls_per_step"]
-        if rows in ("full", "near"):
+        for rows, count in scans.items():
+            if rows == "particles":
+                continue
+            if count is None:  # a solve: its iterations
+                passes[rows] += products_per_step
+            else:
+                passes[rows] += count * record["calls_per_step"]
+        if "full" in scans or "near" in scans:
             pair_ms += record["ms_per_step"]
     scanned = passes["full"] * candidates["full"] + passes["near"] * candidates["near"]
     return {

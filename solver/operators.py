@@ -72,7 +72,7 @@ def weight_r2(r2, re, re2, include):
     Outside the radius the square root and division still run (on ``re2``, harmlessly) so that
     a loop over neighbours vectorises.
     """
-    inside = include and r2 < re2 and r2 > 0.0
+    inside = include & (r2 < re2) & (r2 > 0.0)  # & not and: no short-circuit branch
     w = weight_within(np.sqrt(r2 if inside else re2), re)
     return w if inside else 0.0
 
@@ -537,14 +537,17 @@ def weighted_mean_at(i, position, values, fallback, kind, skip, start, index, re
     false, weighted by the kernel of eq. (2) (radius ``re``); ``fallback[i]`` without any."""
     xi = position[i, 0]
     yi = position[i, 1]
+    re2 = re * re
     su = 0.0
     sv = 0.0
     wsum = 0.0
     for k in range(start[i], start[i + 1]):
+        # branch-free, from the squared distance (np.hypot, a library call, and the branches
+        # took 0.23 ms per step for the band of the 5 mm violent state, issue 38)
         j = index[k]
-        if kind[j] != FLUID or skip[j]:
-            continue
-        w = weight(np.hypot(position[j, 0] - xi, position[j, 1] - yi), re)
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        w = weight_r2(dx * dx + dy * dy, re, re2, (kind[j] == FLUID) & (not skip[j]))
         su += w * values[j, 0]
         sv += w * values[j, 1]
         wsum += w

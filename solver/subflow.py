@@ -42,6 +42,7 @@ from solver.operators import (
     NON_DUMMY,
     SUM_FASTMATH,
     corrected_gradient_at,
+    poisson_row_at,
     velocity_laplacian_gradient_sums_at,
     weight_within,
     weighted_mean_at,
@@ -113,6 +114,8 @@ def pressure_system(
     unknown,
     start,
     index,
+    near_start,
+    near_index,
     re,
     n0,
     local,
@@ -130,7 +133,7 @@ def pressure_system(
     col,
     val,
 ):
-    """Eqs. (9)-(10): the system of eq. (10) and the free-surface band, in one neighbour pass.
+    """Eqs. (9)-(10): the system of eq. (10) and the free-surface band, row by row.
 
     ``out`` gets the right-hand side ``-rho D_i / dt`` of ``-lap P_ALE`` on the unknowns, with
     ``D_i`` the divergence model eq. (9) over fluid and wall neighbours, normalised by ``n0``
@@ -141,6 +144,12 @@ def pressure_system(
     sum may be reassociated).  ``band[i]`` is True for the fluid Dirichlet particles and for the
     fluid unknowns whose neighbourhood is one-sided (:func:`asymmetry` above
     ``asymmetry_limit``).  Returns the number of band particles.
+
+    Each row is two loops: the matrix row (:func:`solver.operators.poisson_row_at`, branch-free)
+    over the neighbour list ``start, index`` and the divergence and asymmetry sums over the
+    near list ``near_start, near_index`` (radius at least ``re`` plus the skin,
+    :meth:`solver.simulation.Simulation.neighbours`).  One loop over the full list for both
+    took 0.74 ms per step on the 5 mm violent state (issue 38).
     """
     count = 0
     re2 = re * re
@@ -155,15 +164,25 @@ def pressure_system(
                 band[i] = True
                 count += 1
             continue
+        diag[i], row_len[i], _ = poisson_row_at(
+            i,
+            position,
+            kind,
+            unknown,
+            start,
+            index,
+            re_laplacian,
+            re_laplacian2,
+            coef,
+            shift,
+            col,
+            val,
+        )
         xi = position[i, 0]
         yi = position[i, 1]
         s = 0.0
         wsum = 0.0
-        # velocity-gradient tensor sums and the moment matrix, for the corrected form (most
-        # candidates of the list lie beyond re: skipping them early is 1.8x faster than a
-        # branch-free loop).  One pass for the matrix row (operators.poisson_row_at), the
-        # divergence (operators.divergence_at) and the asymmetry sums: three passes through those
-        # per-particle functions gave the same bits but took 2.0x as long (4,660 particles)
+        # velocity-gradient tensor sums and the moment matrix, for the corrected form
         gux = 0.0
         guy = 0.0
         gvx = 0.0
@@ -173,27 +192,16 @@ def pressure_system(
         myy = 0.0
         ex = 0.0  # sum_j w e_ij, for the asymmetry
         ey = 0.0
-        d = shift
-        m = start[i]
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
+        for k in range(near_start[i], near_start[i + 1]):
+            j = near_index[k]
             if kind[j] == DUMMY:
                 continue
             dx = position[j, 0] - xi
             dy = position[j, 1] - yi
             r2 = dx * dx + dy * dy
-            if r2 >= re_laplacian2 or r2 <= 0.0:
+            if r2 >= re2 or r2 <= 0.0:
                 continue
             r = np.sqrt(r2)
-            # the matrix row, as in operators.poisson_row_at (pressure.assemble_poisson)
-            a = coef * weight_within(r, re_laplacian)
-            d += a
-            if unknown[j]:
-                col[m] = j
-                val[m] = -a
-                m += 1
-            if r2 >= re2:
-                continue
             w = weight_within(r, re)  # eq. (2)
             ex += w * dx / r
             ey += w * dy / r
@@ -209,8 +217,6 @@ def pressure_system(
             mxx += f * dx * dx
             mxy += f * dx * dy
             myy += f * dy * dy
-        diag[i] = d
-        row_len[i] = m - start[i]
         det = mxx * myy - mxy * mxy
         if corrected and det > 1e-3 * (mxx + myy) ** 2:
             # trace of (sum_j w du_ij r_ij^T / r^2) M^-1: exact for a linear velocity field

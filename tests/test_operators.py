@@ -355,17 +355,32 @@ def test_predict_is_the_shared_laplacian_and_gradient(particles):
 
 @pytest.mark.parametrize("corrected", [False, True])
 def test_pressure_system_divergence_and_rows_are_the_shared_ones(particles, corrected):
+    """The rows of eq. (10) are poisson_row_at's and the right-hand side is eq. (9)'s
+    divergence; the divergence loop gives the same bits from the near list (radius RE_SMALL
+    + 0.5 l0) as from the full list."""
     position, kind, start, index, velocity, _, c = particles
     coef = 2.0 * operators.DIM / (c.lambda_laplacian * c.n0_laplacian)
     n = len(position)
     unknown = kind != DUMMY
     unknown[::7] = False
-    rhs, band, diag, row_len = np.zeros(n), np.zeros(n, bool), np.zeros(n), np.zeros(n, np.int64)
-    col, val = np.zeros(len(index), np.int32), np.zeros(len(index))
-    subflow.pressure_system(
-        position, velocity, kind, unknown, start, index, RE_SMALL, c.n0_gradient, False,
-        corrected, 1000.0, 1e-3, 0.1, RE_LAP, coef, 2.0, rhs, band, diag, row_len, col, val,
-    )  # fmt: skip
+
+    def system(near_start, near_index):
+        rhs, band = np.zeros(n), np.zeros(n, bool)
+        diag, row_len = np.zeros(n), np.zeros(n, np.int64)
+        col, val = np.zeros(len(index), np.int32), np.zeros(len(index))
+        subflow.pressure_system(
+            position, velocity, kind, unknown, start, index, near_start, near_index, RE_SMALL,
+            c.n0_gradient, False, corrected, 1000.0, 1e-3, 0.1, RE_LAP, coef, 2.0, rhs, band,
+            diag, row_len, col, val,
+        )  # fmt: skip
+        return rhs, band, diag, row_len, col, val
+
+    rhs, band, diag, row_len, col, val = system(start, index)
+    lists = neighbour_lists(position, kind, RE_LAP + 0.5 * L0, RE_SMALL + 0.5 * L0)
+    assert np.array_equal(lists[0], start) and np.array_equal(lists[1], index)
+    near = system(lists[2], lists[3])
+    for got, want in zip(near, (rhs, band, diag, row_len, col, val), strict=True):
+        assert np.array_equal(got, want)
     div = _at(
         operators.divergence_at, n, position, velocity, kind, operators.NON_DUMMY, start, index,
         RE_SMALL, RE_SMALL**2, c.n0_gradient, False, corrected,

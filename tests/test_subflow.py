@@ -178,7 +178,8 @@ def _system(position, velocity, kind, unknown, start, index, c, local, corrected
     col, val = np.zeros(len(index), np.int32), np.zeros(len(index))
     coef = 4.0 / (c.lambda_laplacian * c.n0_laplacian)
     count = subflow.pressure_system(
-        position, velocity, kind, unknown, start, index, RE, c.n0_gradient, local, corrected,
+        position, velocity, kind, unknown, start, index, start, index, RE, c.n0_gradient, local,
+        corrected,
         1000.0, 1e-3, limit, RE_LAP, coef, 2.0, rhs, band, diag, row_len, col, val,
     )  # fmt: skip
     return rhs, band, count, (diag, row_len, col, val)

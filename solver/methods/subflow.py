@@ -347,6 +347,7 @@ class SubflowMethod(OriginalMethod):
             unknown,
             sim.start,
             sim.index,
+            *sim.neighbours(lat.re_gradient),
             lat.re_gradient,
             lat.n0_gradient,
             sf.normalisation == "local",

@@ -31,6 +31,7 @@ rule load_statistics:
         case=LOAD_CASE,
         rolling=ROLLING_CASES[0] if ROLLING_CASES else None,
         settings=LOADS,
+    threads: 2
     log:
         "reports/logs/load_statistics.log",
     script:

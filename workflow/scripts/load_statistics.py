@@ -3,9 +3,9 @@ irregular-sea case per method and spacing, with their return levels (reports/dat
 the exceedance curves and the empirical points the exceedance figure draws, and the SPHERIC 10
 member peaks against the measured repetitions (reports/data/spheric10_measured_tests.csv)."""
 
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from solver.analysis import experiments, impacts
@@ -15,37 +15,23 @@ sm = snakemake  # noqa: F821
 settings = dict(sm.params.settings)
 index = pd.read_csv(sm.input.index)
 folder = Path(sm.input.tables)
-fits, curves, empirical = [], [], []
-log_lines = []
+jobs = []
 if sm.params.case:
     mine = index[index["ensemble"] == sm.params.case]
     for (method, l0), runs in mine.groupby(["method", "l0_mm"]):
-        label = f"{l0:g}"
-        table = pd.read_csv(folder / sm.params.case / method / f"l0_{label}_ensemble.csv")
-        peaks = loads.pooled_peaks(table)
-        seconds = float(
-            ((runs["end_time_s"] - runs["ramp_end_s"]).clip(lower=0) * runs["probes"]).sum()
-        )
-        identity = {
-            "case": sm.params.case,
-            "method": method,
-            "l0_mm": float(l0),
-            "members": int(len(runs)),
-            "impacts": int(peaks.size),
-            "exposure_s": seconds,
-            "impact_rate_per_s": peaks.size / seconds if seconds > 0 else np.nan,
-        }
-        log_lines.append(f"{method} {label} mm: {peaks.size} impacts in {seconds:.0f} s")
-        if peaks.size < 20 or seconds <= 0:
-            fits.append(pd.DataFrame([identity]))
-            continue
-        rate = identity["impact_rate_per_s"]
-        fitted = loads.family_fits(peaks, settings)
-        fits.append(loads.fit_rows(peaks, rate, settings, fitted).assign(**identity))
-        longest = max(settings.get("return_periods_h", [1, 3])) * loads.SECONDS_PER_HOUR
-        points, lines = loads.exceedance_curves(peaks, fitted, 1.0 / (rate * longest))
-        empirical.append(points.assign(method=method, l0_mm=float(l0)))
-        curves.append(lines.assign(method=method, l0_mm=float(l0)))
+        table = pd.read_csv(folder / sm.params.case / method / f"l0_{l0:g}_ensemble.csv")
+        jobs.append((sm.params.case, method, float(l0), runs, table, settings))
+# the groups are independent (their bootstraps take about 25 s each): one process per thread
+if sm.threads > 1 and len(jobs) > 1:
+    with ProcessPoolExecutor(max_workers=min(sm.threads, len(jobs))) as pool:
+        futures = [pool.submit(loads.group_statistics, *job) for job in jobs]
+        results = [future.result() for future in futures]
+else:
+    results = [loads.group_statistics(*job) for job in jobs]
+fits = [r["fits"] for r in results]
+curves = [r["lines"] for r in results if r["lines"] is not None]
+empirical = [r["points"] for r in results if r["points"] is not None]
+log_lines = [r["log"] for r in results]
 
 
 def _frame(parts, columns):

@@ -214,3 +214,42 @@ def measured_comparison_rows(simulated: pd.DataFrame, measured: pd.DataFrame) ->
             row[f"members_for_{label}"] = needed.get((impact, shift))
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def group_statistics(
+    case: str, method: str, l0_mm: float, runs: pd.DataFrame, table: pd.DataFrame, settings: dict
+) -> dict:
+    """The load statistics of one method and spacing of ``case`` (the load_statistics rule):
+    ``fits`` (:func:`fit_rows` with the group's identity: members, impacts, exposure, rate),
+    ``points`` and ``lines`` (:func:`exceedance_curves`; None with fewer than 20 impacts) and
+    a ``log`` line.  ``runs`` are the group's rows of the impact index, ``table`` its ensemble
+    impact table.  Independent of the other groups, so the rule runs them side by side."""
+    peaks = pooled_peaks(table)
+    seconds = float(
+        ((runs["end_time_s"] - runs["ramp_end_s"]).clip(lower=0) * runs["probes"]).sum()
+    )
+    identity = {
+        "case": case,
+        "method": method,
+        "l0_mm": float(l0_mm),
+        "members": int(len(runs)),
+        "impacts": int(peaks.size),
+        "exposure_s": seconds,
+        "impact_rate_per_s": peaks.size / seconds if seconds > 0 else np.nan,
+    }
+    result = {
+        "log": f"{method} {l0_mm:g} mm: {peaks.size} impacts in {seconds:.0f} s",
+        "points": None,
+        "lines": None,
+    }
+    if peaks.size < 20 or seconds <= 0:
+        result["fits"] = pd.DataFrame([identity])
+        return result
+    rate = identity["impact_rate_per_s"]
+    fitted = family_fits(peaks, settings)
+    result["fits"] = fit_rows(peaks, rate, settings, fitted).assign(**identity)
+    longest = max(settings.get("return_periods_h", [1, 3])) * SECONDS_PER_HOUR
+    points, lines = exceedance_curves(peaks, fitted, 1.0 / (rate * longest))
+    result["points"] = points.assign(method=method, l0_mm=float(l0_mm))
+    result["lines"] = lines.assign(method=method, l0_mm=float(l0_mm))
+    return result
