@@ -227,3 +227,32 @@ def test_sensor_faces_get_rows_of_their_own():
     assert loads.pooled_peaks(table, variable="sensor_pressure").size == int(
         faces["after_ramp"].sum()
     )
+
+
+def test_group_statistics_alone_and_in_a_worker_process():
+    """One method and spacing of the load_statistics rule: the identity columns (members,
+    impacts, exposure, rate), identity only below 20 impacts, the fits and curves above; the
+    same numbers from a worker process, as the rule runs the groups side by side."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    table = loads.run_impact_table(_run(), IDENTITY)
+    runs = pd.DataFrame({"end_time_s": [10.0], "ramp_end_s": [5.0], "probes": [2]})
+    settings = {"families": ["gumbel"], "bootstrap": 20, "return_periods_h": [1]}
+    few = loads.group_statistics("c", "stabilised", 14.0, runs, table, settings)
+    assert few["points"] is None and few["lines"] is None
+    (row,) = few["fits"].to_dict("records")
+    assert row["impacts"] == len(LEFT) - 1 + len(RIGHT) and row["exposure_s"] == 10.0
+    assert row["impact_rate_per_s"] == pytest.approx(row["impacts"] / 10.0)
+    scaled = [
+        table.assign(peak_pressure=table["peak_pressure"] * (1.0 + 0.03 * k)) for k in range(6)
+    ]
+    many = pd.concat(scaled, ignore_index=True)
+    here = loads.group_statistics("c", "stabilised", 14.0, runs, many, settings)
+    assert set(here["fits"]["family"]) == {"gumbel"} and (here["fits"]["impacts"] == 30).all()
+    assert here["lines"]["method"].eq("stabilised").all() and len(here["points"]) == 30
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        there = pool.submit(loads.group_statistics, "c", "stabilised", 14.0, runs, many, settings)
+        there = there.result()
+    pd.testing.assert_frame_equal(here["fits"], there["fits"])
+    pd.testing.assert_frame_equal(here["lines"], there["lines"])
+    assert here["log"] == there["log"]
