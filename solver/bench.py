@@ -190,9 +190,9 @@ def _timed_setup(poisson, totals):
     """Wrap ``poisson.setup`` so that its wall time adds to ``totals["setup"]``."""
     setup = poisson.setup
 
-    def timed(*args):
+    def timed(*args, **kwargs):
         started = time.perf_counter()
-        setup(*args)
+        setup(*args, **kwargs)
         totals["setup"] += time.perf_counter() - started
 
     poisson.setup = timed
