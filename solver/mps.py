@@ -26,8 +26,8 @@ from solver.operators import (
     SUM_FASTMATH,
     gradient_at,
     laplacian_sum_vector_at,
-    space_potential_gradient_at,
     symmetric_gradient_at,
+    symmetric_space_potential_gradient_at,
 )
 
 
@@ -226,16 +226,14 @@ def correct(
     for i in prange(n):
         if kind[i] != FLUID:
             continue
-        if symmetric:
+        if symmetric and space_potential:
+            gx, gy = symmetric_space_potential_gradient_at(
+                i, position, pressure, kind, start, index, re_gradient, re2, n0
+            )
+        elif symmetric:
             gx, gy = symmetric_gradient_at(
                 i, position, pressure, kind, NON_DUMMY, start, index, re_gradient, re2, n0
             )
-            if space_potential:
-                sx, sy = space_potential_gradient_at(
-                    i, position, start, index, re_gradient, re2, n0, pressure[i]
-                )
-                gx += sx
-                gy += sy
         else:
             gx, gy = gradient_at(
                 i,

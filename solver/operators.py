@@ -410,6 +410,45 @@ def number_density_rate_at(i, position, velocity, kind, selection, start, index,
 
 
 @numba.njit(inline="always")
+def symmetric_space_potential_gradient_at(i, position, value, kind, start, index, re, re2, n0):
+    """:func:`symmetric_gradient_at` over the non-dummy neighbours plus
+    :func:`space_potential_gradient_at`, from one loop over the row: each pair's distance and
+    weight serve both sums (the stabilised method's gradient of eq. 7 with its space potential
+    particles).  Returns ``(gx, gy)``."""
+    xi = position[i, 0]
+    yi = position[i, 1]
+    phi = value[i]
+    gx = 0.0
+    gy = 0.0
+    s = 0.0
+    cx = 0.0
+    cy = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r2 = dx * dx + dy * dy
+        if r2 >= re2 or r2 <= 0.0:
+            continue
+        w = weight_within(np.sqrt(r2), re)
+        s += w
+        cx += w * dx
+        cy += w * dy
+        if kind[j] != DUMMY:
+            f = w / r2 * (phi + value[j])
+            gx += f * dx
+            gy += f * dy
+    gx = DIM * gx / n0
+    gy = DIM * gy / n0
+    c = np.sqrt(cx * cx + cy * cy)
+    if s >= n0 or c <= 0.0:
+        return gx, gy
+    ws = n0 - s
+    f = -DIM * phi * ws * (ws + 1.0) / (re * n0 * c)
+    return gx + f * cx, gy + f * cy
+
+
+@numba.njit(inline="always")
 def space_potential_gradient_at(i, position, start, index, re, re2, n0, phi):
     """Gradient term of the space potential particle (SPP) of Tsuruta, Khayyer & Gotoh (2015,
     Int. J. Comput. Fluid Dyn. 29, 100-119), for the pairwise-antisymmetric gradient.

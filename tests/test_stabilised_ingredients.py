@@ -251,6 +251,29 @@ def test_space_potential_gradient_term():
     ) == (0.0, 0.0)
 
 
+def test_one_loop_symmetric_and_space_potential_gradient_is_their_sum():
+    """``symmetric_space_potential_gradient_at`` (the stabilised method's eq. 7 in one loop)
+    equals ``symmetric_gradient_at`` over the non-dummy neighbours plus
+    ``space_potential_gradient_at``, bit for bit, on a jittered half lattice with dummies and a
+    non-uniform pressure, at the surface and in the interior."""
+    position, kind, start, index = _half_lattice(dummy_rows=2)
+    rng = np.random.default_rng(7)
+    position = position + rng.uniform(-0.15, 0.15, position.shape) * L0
+    re, n0 = RE_SMALL, _lattice_sum(RE_SMALL, lambda r: RE_SMALL / r - 1.0)
+    value = rng.uniform(0.0, 500.0, len(position))
+    for i in np.flatnonzero(kind == FLUID):
+        gx, gy = operators.symmetric_gradient_at(
+            i, position, value, kind, operators.NON_DUMMY, start, index, re, re**2, n0
+        )
+        sx, sy = operators.space_potential_gradient_at(
+            i, position, start, index, re, re**2, n0, value[i]
+        )
+        fused = operators.symmetric_space_potential_gradient_at(
+            i, position, value, kind, start, index, re, re**2, n0
+        )
+        assert fused == (gx + sx, gy + sy)
+
+
 def test_space_potential_marks_every_fluid_and_wall_particle():
     kind = np.array([FLUID, WALL, DUMMY, FLUID], np.int8)
     density = np.array([1.0, 0.5, 1.0, 0.99])
