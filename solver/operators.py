@@ -11,7 +11,9 @@ whole-array kernels test what the methods run.  Every sum has one weight, :func:
 
 A neighbour list ``(start, index)`` comes from :mod:`solver.neighbours`; every kernel recomputes
 the distance and applies its own radius ``re`` (``re2 = re * re``), so one list built with the
-largest radius serves every operator.  Which neighbours ``j`` take part in a sum is a
+largest radius serves every operator; the caller passes the shorter *near* list to the kernels
+of the short radii (:meth:`solver.simulation.Simulation.neighbours`), which find the same
+neighbours in it in the same order.  Which neighbours ``j`` take part in a sum is a
 ``selection`` of particle kinds (:data:`ALL_NEIGHBOURS`, :data:`NON_DUMMY`, :data:`FLUID_ONLY`);
 the whole-array kernels take a boolean ``participates[j]`` instead, and ``rows[i]`` says whether
 the operator is evaluated at ``i``.
@@ -542,7 +544,7 @@ def poisson_row_at(
         # branch-free (the outcome of each test below is a coin toss for the branch predictor):
         # a candidate outside the radius takes r = re, where w(re, re) = 0 exactly; every
         # candidate is written to the next free slot m <= k of the row, which only an entry
-        # keeps (0.37 ms against 0.41 with branches, 5 mm violent state, issue 38)
+        # keeps (0.39-0.40 ms against 0.41 with branches, 5 mm violent state, issue 38)
         j = index[k]
         dx = position[j, 0] - xi
         dy = position[j, 1] - yi
