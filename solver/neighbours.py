@@ -199,6 +199,7 @@ def neighbour_lists(position, kind, radius, near_radius):
     same order, in either list while it scans fewer candidates (the gradient's 2.1 l0 against
     the Laplacian's 4 l0: 14 of 37 candidates per particle at 5 mm, issue 38).
     """
+    near_radius = min(near_radius, radius)  # a near row is part of the full row
     cell_size = radius / SEARCH_SUBCELLS
     order, cell_start, nx, ny, x0, y0 = cell_sort(position, cell_size)
     sorted_x = np.empty(position.shape[0])

@@ -70,7 +70,10 @@ class Simulation:
         )
         # the near list: the radii of the number density and the gradient (the collision and
         # stabilisation distances are shorter), a fifth of the Laplacian's area at 2.1 / 4 l0
-        self.near_radius = max(self.lattice.re_number_density, self.lattice.re_gradient) + self.skin
+        self.near_radius = min(
+            max(self.lattice.re_number_density, self.lattice.re_gradient) + self.skin,
+            self.list_radius,
+        )
         self.dt_max, self.dt_min = time_step_limits(scene)
         speed_ref = self.speed_ref = reference_speed(scene)
         self.speed_cap = config.time.cfl * l0 / self.dt_min

@@ -55,6 +55,9 @@ def test_near_list_is_the_full_row_within_the_near_radius_in_order():
         want = [j for j in row if d[i, j] < near]
         assert near_index[near_start[i] : near_start[i + 1]].tolist() == want
         assert len(want) == ((d[i] < near) & (d[i] > 0)).sum() * (kind[i] != 2)
+    # a near radius beyond the list's gives the full list (a near row is part of a full row)
+    _, _, wide_start, wide_index = neighbour_lists(position, kind, radius, 2.0 * radius)
+    assert np.array_equal(wide_start, start) and np.array_equal(wide_index, index)
 
 
 def test_simulation_gives_the_near_list_only_to_kernels_within_its_radius():
