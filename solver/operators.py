@@ -440,14 +440,21 @@ def symmetric_space_potential_gradient_at(i, position, value, kind, start, index
             f = w / r2 * (phi + value[j])
             gx += f * dx
             gy += f * dy
-    gx = DIM * gx / n0
-    gy = DIM * gy / n0
+    sx, sy = _space_potential_term(s, cx, cy, phi, re, n0)
+    return DIM * gx / n0 + sx, DIM * gy / n0 + sy
+
+
+@numba.njit(inline="always")
+def _space_potential_term(s, cx, cy, phi, re, n0):
+    """The space potential particle's gradient term (:func:`space_potential_gradient_at`) from
+    the row's sums: the weight ``s = n_i`` and the weighted centroid ``(cx, cy) = sum_j w
+    r_ij``.  ``(0, 0)`` where the neighbourhood is full or the centroid is at the particle."""
     c = np.sqrt(cx * cx + cy * cy)
     if s >= n0 or c <= 0.0:
-        return gx, gy
+        return 0.0, 0.0
     ws = n0 - s
-    f = -DIM * phi * ws * (ws + 1.0) / (re * n0 * c)
-    return gx + f * cx, gy + f * cy
+    f = -DIM * phi * ws * (ws + 1.0) / (re * n0 * c)  # w_s / r_s = w_s (w_s + 1) / re
+    return f * cx, f * cy
 
 
 @numba.njit(inline="always")
@@ -478,12 +485,7 @@ def space_potential_gradient_at(i, position, start, index, re, re2, n0, phi):
         s += w
         cx += w * dx
         cy += w * dy
-    c = np.sqrt(cx * cx + cy * cy)
-    if s >= n0 or c <= 0.0:
-        return 0.0, 0.0
-    ws = n0 - s
-    f = -DIM * phi * ws * (ws + 1.0) / (re * n0 * c)  # w_s / r_s = w_s (w_s + 1) / re
-    return f * cx, f * cy
+    return _space_potential_term(s, cx, cy, phi, re, n0)
 
 
 @numba.njit(inline="always")

@@ -79,7 +79,7 @@ def aggregate(start, row_len, col, val, unknown, theta, agg, seed):
 
 
 @numba.njit(cache=True)
-def repair_aggregates(start, row_len, col, val, unknown, agg, seed):
+def repair_aggregates(start, row_len, col, val, unknown, agg):
     """Carry the aggregates of an earlier set-up over to a system with other unknowns; returns
     their number.
 
@@ -89,7 +89,6 @@ def repair_aggregates(start, row_len, col, val, unknown, agg, seed):
     aggregates are dropped and the others renumbered in their order.  Any partition of the
     unknowns spans a valid deflation space (``A Z`` and ``Z^T A Z`` are formed from the new
     matrix); this one costs one pass over the rows instead of :func:`aggregate`'s greedy pass.
-    ``seed`` is scratch (length N).
     """
     n = unknown.shape[0]
     for i in range(n):
@@ -107,7 +106,6 @@ def repair_aggregates(start, row_len, col, val, unknown, agg, seed):
                 best = c
         agg[i] = best if best >= 0 else n + i  # a new aggregate, numbered below
     # renumber: the aggregates in the order of their lowest member
-    seed[:] = False
     na = 0
     number = np.full(2 * n, -1, np.int64)
     for i in range(n):

@@ -233,7 +233,7 @@ class DeflatedCG(LinearSolver):
         n = diag.shape[0]
         kept = self.extended is not None
         if keep_coarse_space == "repair" and kept:
-            na = repair_aggregates(start, row_len, col, val, unknown, self.agg, self.seed)
+            na = repair_aggregates(start, row_len, col, val, unknown, self.agg)
         elif keep_coarse_space is True and kept and _members_unknown(self.agg, unknown):
             na = self.n_aggregates
         else:
