@@ -338,3 +338,52 @@ def test_the_command_reproduces_the_measured_spheric10_fit_table(capsys):
         for value, printed in ((row.return_level, level), (row.return_level_lo, lo),
                                (row.return_level_hi, hi)):  # fmt: skip
             assert round(value / 1000.0, 1) == pytest.approx(printed, abs=1e-9)
+
+
+@pytest.mark.parametrize("family", ["gev", "weibull3", "gpd"])
+def test_compiled_objective_is_scipys_penalised_likelihood(family):
+    """The compiled objectives of the generic fits (``_gev_nnlf``, ``_weibull3_nnlf``,
+    ``_gpd_nnlf``) equal scipy's ``_penalized_nnlf`` to round-off at random parameters,
+    including values outside the support (the penalty), the shape at its special values and
+    a scale <= 0 (inf)."""
+    rng = np.random.default_rng(5)
+    x = stats.genextreme(-0.1, 4000.0, 900.0).rvs(size=120, random_state=rng)
+    threshold = float(np.quantile(x, 0.6))
+    penalised = 0
+    for k in range(3000):
+        c = rng.normal(0.0, 0.6) if family != "weibull3" else abs(rng.normal(1.5, 1.0))
+        if k % 40 == 0:
+            c = {"gev": 0.0, "weibull3": 1.0, "gpd": -1.0}[family]
+        scale = rng.normal(900.0, 500.0) if k % 97 else -5.0
+        if family == "gpd":
+            theta = np.array([c, scale])
+            ours = loads._gpd_nnlf(theta, x, threshold)
+            theirs = stats.genpareto._penalized_nnlf(np.array([c, threshold, scale]), x)
+        else:
+            dist, objective = {
+                "gev": (stats.genextreme, loads._gev_nnlf),
+                "weibull3": (stats.weibull_min, loads._weibull3_nnlf),
+            }[family]
+            theta = np.array([c, rng.normal(3000.0, 1000.0), scale])
+            ours, theirs = objective(theta, x), dist._penalized_nnlf(theta, x)
+        if math.isinf(theirs):
+            assert ours == theirs
+            continue
+        penalised += theirs > loads._OUTSIDE_PENALTY
+        assert ours == pytest.approx(theirs, rel=1e-12)
+    assert penalised > 100  # the penalty branch was exercised
+
+
+@pytest.mark.parametrize("family", ["gev", "weibull3"])
+def test_fit_with_the_compiled_objective_matches_scipys_own(family):
+    """The MLE from scipy's Nelder-Mead on the compiled objective is scipy's own fit to the
+    optimiser's tolerance (same start, same ``fmin``)."""
+    dist, _ = TRUE[family]
+    x = dist.rvs(size=150, random_state=np.random.default_rng(3))
+    ours = loads._mle(family, x, None)
+    if family == "gev":
+        loc, scale = stats.gumbel_r.fit(x)
+        theirs = np.array(stats.genextreme.fit(x, 0.0, loc=loc, scale=scale))
+    else:
+        theirs = np.array(stats.weibull_min.fit(x))
+    assert ours == pytest.approx(theirs, rel=1e-4, abs=1e-4)

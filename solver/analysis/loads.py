@@ -39,9 +39,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import stats
+from scipy import optimize, stats
 
 #: family -> (scipy distribution, names of the fitted parameters in scipy's order; ``gpd`` and
 #: ``lognormal`` fix the location: at the threshold and at 0)
@@ -89,11 +90,127 @@ def _sample(sample: ArrayLike) -> np.ndarray:
     return x
 
 
+#: scipy's penalty per sample value outside the support or with a non-finite log-density
+#: (``rv_continuous._nnlf_and_penalty``: ``100 ln(max float)``)
+_OUTSIDE_PENALTY = 100.0 * float(np.log(np.finfo(float).max))
+
+
+@numba.njit(cache=True)
+def _weibull3_nnlf(theta, x):
+    """``weibull_min``'s penalised negative log-likelihood of ``x`` at ``theta = (c, loc,
+    scale)``, as scipy's ``rv_continuous._penalized_nnlf`` forms it: ``inf`` unless ``c > 0``
+    and ``scale > 0``; with ``z = (x - loc) / scale``, ``-sum ln f(z) + P n_bad + n ln scale``,
+    ``ln f(z) = ln c + (c - 1) ln z - z^c`` (``xlogy``: 0 at ``c = 1, z = 0``) over the values
+    in the closed support ``z >= 0`` with a finite ``ln f``, and ``P`` =
+    :data:`_OUTSIDE_PENALTY` for each other value.  One compiled loop instead of scipy's
+    array calls: the same objective to round-off, 30-60 times faster on 100 values."""
+    c, loc, scale = theta[0], theta[1], theta[2]
+    if not c > 0.0 or scale <= 0.0:
+        return np.inf
+    total = 0.0
+    bad = 0
+    log_c = np.log(c)
+    for k in range(x.shape[0]):
+        z = (x[k] - loc) / scale
+        if not z >= 0.0:
+            bad += 1
+            continue
+        xlogy = 0.0 if (c == 1.0 and z == 0.0) else (c - 1.0) * np.log(z)
+        term = log_c + xlogy - z**c
+        if np.isfinite(term):
+            total += term
+        else:
+            bad += 1
+    return (-total + bad * _OUTSIDE_PENALTY) + x.shape[0] * np.log(scale)
+
+
+@numba.njit(cache=True)
+def _gev_nnlf(theta, x):
+    """``genextreme``'s penalised negative log-likelihood at ``theta = (c, loc, scale)``
+    (scipy's sign of ``c``), formed as in :func:`_weibull3_nnlf`: ``inf`` unless ``c`` is finite
+    and ``scale > 0``; the support of ``z`` is ``z <= 1/c`` for ``c > 0``, ``z >= 1/c`` for
+    ``c < 0``, every ``z`` for ``c = 0`` (bounds as scipy's, with its smallest ``|c|`` of the
+    smallest normal float); ``ln f(z) = -(1 - c z)^(1/c) + (1/c - 1) ln(1 - c z)``, i.e.
+    ``-exp(L) + L - ln(1 - c z)`` with ``L = ln(1 - c z) / c`` (``L = -z`` at ``c = 0``), and
+    ``-inf`` where ``c z = 1``, except ``0`` at ``c = z = 1``, as scipy's ``_logpdf``."""
+    c, loc, scale = theta[0], theta[1], theta[2]
+    if not np.isfinite(c) or scale <= 0.0:
+        return np.inf
+    tiny = np.finfo(np.float64).tiny
+    lower = 1.0 / min(c, -tiny) if c < 0.0 else -np.inf
+    upper = 1.0 / max(c, tiny) if c > 0.0 else np.inf
+    total = 0.0
+    bad = 0
+    for k in range(x.shape[0]):
+        z = (x[k] - loc) / scale
+        if not (lower <= z and z <= upper):
+            bad += 1
+            continue
+        cz = c * z if c != 0.0 else 0.0
+        log_ex2 = np.log1p(-cz)
+        log_pex2 = np.log1p(-c * z) / c if c != 0.0 else -z
+        if cz == 1.0 or cz == -np.inf:
+            term = 0.0 if (c == 1.0 and z == 1.0) else -np.inf
+        else:
+            term = -np.exp(log_pex2) + log_pex2 - log_ex2
+        if np.isfinite(term):
+            total += term
+        else:
+            bad += 1
+    return (-total + bad * _OUTSIDE_PENALTY) + x.shape[0] * np.log(scale)
+
+
+@numba.njit(cache=True)
+def _gpd_nnlf(theta, x, threshold):
+    """``genpareto``'s penalised negative log-likelihood with the location fixed at
+    ``threshold``, at ``theta = (c, scale)``, formed as in :func:`_weibull3_nnlf` (scipy's
+    ``fit`` with ``floc``): ``inf`` unless ``c`` is finite and ``scale > 0``; the support of
+    ``z = (x - threshold) / scale`` is ``[0, -1/c]`` for ``c < 0`` and ``z >= 0`` otherwise;
+    ``ln f(z) = -(1 + 1/c) ln(1 + c z)`` (``xlog1py``: 0 at ``c = -1``), ``-z`` at ``c = 0``."""
+    c, scale = theta[0], theta[1]
+    if not np.isfinite(c) or scale <= 0.0:
+        return np.inf
+    upper = -1.0 / c if c < 0.0 else np.inf
+    total = 0.0
+    bad = 0
+    for k in range(x.shape[0]):
+        z = (x[k] - threshold) / scale
+        if not (0.0 <= z and z <= upper):
+            bad += 1
+            continue
+        if c != 0.0:
+            xlog1py = 0.0 if c + 1.0 == 0.0 else (c + 1.0) * np.log1p(c * z)
+            term = -xlog1py / c
+        else:
+            term = -z
+        if np.isfinite(term):
+            total += term
+        else:
+            bad += 1
+    return (-total + bad * _OUTSIDE_PENALTY) + x.shape[0] * np.log(scale)
+
+
+def _fmin_on(objective, *extra):
+    """An ``optimizer`` for ``rv_continuous.fit``: scipy's own Nelder-Mead (``optimize.fmin``,
+    its default, same start and tolerances) on a compiled transcription of the family's
+    objective instead of scipy's (which costs about 70 us a call in its array machinery)."""
+
+    def optimizer(func, x0, args=(), disp=0):
+        return optimize.fmin(objective, x0, args=tuple(args) + extra, disp=disp)
+
+    return optimizer
+
+
+#: the families whose maximum-likelihood fit is scipy's generic Nelder-Mead, with the compiled
+#: objective each gets (:func:`_fmin_on`)
+_FAST_OBJECTIVES = {"weibull3": _fmin_on(_weibull3_nnlf), "gev": _fmin_on(_gev_nnlf)}
+
+
 def _mle(family: str, x: np.ndarray, threshold: float | None) -> np.ndarray:
     """Maximum-likelihood parameters of ``family`` for ``x`` (scipy's order, free ones only)."""
     dist = FAMILIES[family][0]
     if family == "gpd":
-        c, _, scale = dist.fit(x, floc=threshold)
+        c, _, scale = dist.fit(x, floc=threshold, optimizer=_fmin_on(_gpd_nnlf, float(threshold)))
         return np.array([c, scale])
     if family == "lognormal":
         s, _, scale = dist.fit(x, floc=0.0)
@@ -102,17 +219,24 @@ def _mle(family: str, x: np.ndarray, threshold: float | None) -> np.ndarray:
         # from the Gumbel fit (shape 0): scipy's default start lands in a spurious optimum
         # (shape -5 to -7 with a scale of a few Pa on samples of genextreme(-0.1, 4000, 900))
         loc, scale = stats.gumbel_r.fit(x)
-        return np.array(dist.fit(x, 0.0, loc=loc, scale=scale))
+        return np.array(dist.fit(x, 0.0, loc=loc, scale=scale, optimizer=_FAST_OBJECTIVES[family]))
+    if family in _FAST_OBJECTIVES:
+        return np.array(dist.fit(x, optimizer=_FAST_OBJECTIVES[family]))
     return np.array(dist.fit(x))
 
 
-def _frozen(family: str, p: np.ndarray, threshold: float | None):
-    dist = FAMILIES[family][0]
+def _arguments(family: str, p, threshold: float | None) -> tuple:
+    """scipy's ``(shape..., loc, scale)`` of ``family`` from its free parameters ``p`` (each may
+    be an array: one set per element)."""
     if family == "gpd":
-        return dist(p[0], loc=threshold, scale=p[1])
+        return (p[0], threshold, p[1])
     if family == "lognormal":
-        return dist(p[0], loc=0.0, scale=p[1])
-    return dist(*p)
+        return (p[0], 0.0, p[1])
+    return tuple(p)
+
+
+def _frozen(family: str, p: np.ndarray, threshold: float | None):
+    return FAMILIES[family][0](*_arguments(family, p, threshold))
 
 
 def anderson_darling(x: np.ndarray, cdf) -> float:
@@ -158,6 +282,7 @@ def fit(
     names = FAMILIES[family][1]
     rng = np.random.default_rng(seed)
     p = _mle(family, x, threshold)
+    dist = FAMILIES[family][0]
     frozen = _frozen(family, p, threshold)
     log_likelihood = float(np.sum(frozen.logpdf(x)))
     boot = np.array([_mle(family, rng.choice(x, x.size), threshold) for _ in range(bootstrap)])
@@ -171,7 +296,9 @@ def fit(
     for _ in range(gof_bootstrap):
         y = frozen.rvs(size=x.size, random_state=rng)
         q = _mle(family, y, threshold)
-        exceed += anderson_darling(y, _frozen(family, q, threshold).cdf) >= a2
+        # the distribution's cdf, not a frozen one: freezing builds its docstring (0.4 ms)
+        arguments = _arguments(family, q, threshold)
+        exceed += anderson_darling(y, lambda v, a=arguments: dist.cdf(v, *a)) >= a2
     return Fit(
         family=family,
         parameters={name: float(v) for name, v in zip(names, p, strict=True)},
@@ -275,7 +402,10 @@ def return_level(result: Fit, exceedance_probability: float) -> tuple[float, tup
     if not 0.0 < p < 1.0:
         raise ValueError(f"exceedance_probability must be in (0, 1), got {p!r}")
     level = float(result.frozen().isf(p))
-    boot = np.array([_frozen(result.family, q, result.threshold).isf(p) for q in result.bootstrap])
+    boot = np.empty(0)
+    if result.bootstrap.size:
+        arguments = _arguments(result.family, result.bootstrap.T, result.threshold)
+        boot = np.asarray(FAMILIES[result.family][0].isf(p, *arguments), float).ravel()
     boot = boot[np.isfinite(boot)]
     alpha = (1.0 - result.confidence) / 2.0
     if boot.size == 0:
