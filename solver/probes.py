@@ -221,14 +221,18 @@ def surge_front(position, kind, band, gap, l0):
 
 @numba.njit(cache=True)
 def energies(position, velocity, kind, mass, gravity):
-    """Kinetic and potential energy of the fluid per unit depth (J/m), tank frame, floor y = 0."""
+    """Kinetic and potential energy of the fluid per unit depth (J/m), tank frame, floor y = 0,
+    and the largest fluid speed (m/s; 0 without fluid), from one pass."""
     kinetic = 0.0
     potential = 0.0
+    speed2 = 0.0
     for i in range(position.shape[0]):
         if kind[i] == FLUID:
-            kinetic += 0.5 * mass * (velocity[i, 0] ** 2 + velocity[i, 1] ** 2)
+            v2 = velocity[i, 0] ** 2 + velocity[i, 1] ** 2
+            kinetic += 0.5 * mass * v2
             potential += mass * gravity * position[i, 1]
-    return kinetic, potential
+            speed2 = max(speed2, v2)
+    return kinetic, potential, np.sqrt(speed2)
 
 
 # -- schema pieces of the scene (solver.scene assembles them) ------------------------------

@@ -234,11 +234,9 @@ class Simulation:
             recorder.surge_front[k] = probes.surge_front(
                 self.position, self.kind, diag.gap * self.l0, diag.gap * self.l0, self.l0
             )
-        kinetic, potential = probes.energies(
+        kinetic, potential, max_speed = probes.energies(
             self.position, self.velocity, self.kind, self.mass, sc.gravity
         )
-        fluid = self.kind == FLUID
-        speed = np.hypot(self.velocity[fluid, 0], self.velocity[fluid, 1])
         recorder.record_diagnostics(k, **self.method.sample())
         recorder.record_diagnostics(
             k,
@@ -246,7 +244,7 @@ class Simulation:
             pressure_iterations=iterations,
             kinetic_energy=kinetic,
             potential_energy=potential,
-            max_speed=float(speed.max()) if speed.size else 0.0,
+            max_speed=max_speed,
             free_surface_particles=self.method.free_surface_particles(),
             wall_penetration=self.wall_penetration,
         )

@@ -13,7 +13,7 @@ import pytest
 from scipy import signal
 
 import solver
-from solver.motion import make_motion
+from solver.motion import make_motion, smoothstep
 from solver.motion.irregular import jonswap
 from solver.scene import load_scene
 from solver.schema import ConfigError
@@ -73,6 +73,41 @@ def test_equal_seeds_give_equal_motion():
     assert np.array_equal(a.displacement(t), b.displacement(t))
     assert np.array_equal(a.acceleration(t), b.acceleration(t))
     assert not np.array_equal(a.displacement(t), c.displacement(t))
+
+
+def test_the_compiled_sum_is_the_cosine_sum_at_a_scalar_and_an_array():
+    """``SpectralSum`` (one compiled pass over the components) against the three sums of the
+    module docstring written out with numpy, ramp included, at scalar times (the solver's one
+    per step) and at an array of times; the scalar path gives floats."""
+    m = _motion(5, ramp_time=5.0)
+    s = m.series
+    t = np.linspace(0.0, 30.0, 301)
+    arg = np.multiply.outer(t, s.omega) + s.phase
+    q = np.cos(arg) @ s.amplitude
+    dq = -np.sin(arg) @ (s.amplitude * s.omega)
+    ddq = -np.cos(arg) @ (s.amplitude * s.omega**2)
+    r, dr, ddr = smoothstep(t / 5.0)
+    dr, ddr = dr / 5.0, ddr / 25.0
+    expected = (r * q, dr * q + r * dq, ddr * q + 2 * dr * dq + r * ddq)
+    scale = [np.abs(e).max() for e in expected]
+    for got, want, size in zip(s(t), expected, scale, strict=True):
+        assert np.abs(got - want).max() < 1e-13 * size
+    for k in (0, 37, 120, 300):
+        point = s(float(t[k]))
+        assert all(isinstance(v, float) for v in point)
+        for got, want, size in zip(point, expected, scale, strict=True):
+            assert abs(got - want[k]) < 1e-13 * size
+
+
+def test_the_scalar_ramp_is_the_array_ramp():
+    """``smoothstep`` of a scalar (plain floats) equals the array form to round-off, inside,
+    at both ends and clipped outside [0, 1]."""
+    s = np.array([-0.5, 0.0, 1e-3, 0.3, 0.5, 0.7, 0.999, 1.0, 1.7])
+    arrays = smoothstep(s)
+    for k, value in enumerate(s):
+        for got, want in zip(smoothstep(float(value)), arrays, strict=True):
+            assert isinstance(got, float)
+            assert got == pytest.approx(want[k], rel=1e-13, abs=1e-13)
 
 
 def test_acceleration_is_the_second_derivative_with_the_ramp():

@@ -61,6 +61,7 @@ The roll's :attr:`spectrum`, :meth:`spectral_moment` and angles are in radians.
 
 import os
 
+import numba
 import numpy as np
 
 from solver.motion.base import WHAT, Motion, Rule, smoothstep
@@ -151,6 +152,30 @@ def motion_spectrum(
     return omega, d_omega, rao**2 * wave
 
 
+@numba.njit(cache=True)
+def _spectral_terms(t, omega, phase, amplitude):
+    """``Q, Q', Q''`` of the module docstring at each time of ``t``: ``Q = sum_i a_i cos(w_i t +
+    phi_i)``, ``Q' = -sum_i a_i w_i sin(...)``, ``Q'' = -sum_i a_i w_i^2 cos(...)``, the three
+    sums from one pass over the components (one cosine and one sine each)."""
+    q = np.zeros(t.shape[0])
+    dq = np.zeros(t.shape[0])
+    ddq = np.zeros(t.shape[0])
+    for k in range(t.shape[0]):
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for i in range(omega.shape[0]):
+            arg = t[k] * omega[i] + phase[i]
+            c = amplitude[i] * np.cos(arg)
+            s0 += c
+            s1 -= amplitude[i] * omega[i] * np.sin(arg)
+            s2 -= omega[i] * omega[i] * c
+        q[k] = s0
+        dq[k] = s1
+        ddq[k] = s2
+    return q, dq, ddq
+
+
 class SpectralSum:
     """The random-amplitude sum ``q = r(t) sum_i a_i cos(w_i t + phi_i)`` of a one-sided
     spectrum ``spectrum`` at ``omega`` (bands ``d_omega`` wide), phases and amplitudes drawn
@@ -171,11 +196,11 @@ class SpectralSum:
     def __call__(self, t):
         """``(q, q', q'')`` at the times ``t`` (a scalar or an array)."""
         t = np.asarray(t, dtype=float)
-        arg = np.multiply.outer(t, self.omega) + self.phase
-        cos = np.cos(arg)
-        q = cos @ self.amplitude
-        dq = -np.sin(arg) @ (self.amplitude * self.omega)
-        ddq = -cos @ (self.amplitude * self.omega**2)
+        q, dq, ddq = _spectral_terms(t.ravel(), self.omega, self.phase, self.amplitude)
+        if t.ndim == 0:
+            q, dq, ddq = q[0], dq[0], ddq[0]
+        else:
+            q, dq, ddq = q.reshape(t.shape), dq.reshape(t.shape), ddq.reshape(t.shape)
         if self.ramp_time > 0.0:
             r, dr, ddr = smoothstep(t / self.ramp_time)
             dr, ddr = dr / self.ramp_time, ddr / self.ramp_time**2
