@@ -5,8 +5,10 @@ Sloshing assessment reads a design load from a fitted distribution of many impac
 from one peak. Pure functions over arrays (no files):
 
 - :func:`fit` fits one family of :data:`FAMILIES` to a sample by maximum likelihood
-  (``scipy.stats``), with confidence intervals of the parameters from a seeded nonparametric
-  bootstrap (the sample resampled with replacement and refitted; percentile intervals), and the
+  (``scipy.stats``; for ``gev``, ``weibull3`` and ``gpd`` scipy's own Nelder-Mead runs on a
+  compiled transcription of scipy's objective, :func:`_gev_nnlf` and its kin), with
+  confidence intervals of the parameters from a seeded nonparametric bootstrap (the sample
+  resampled with replacement and refitted; percentile intervals), and the
   Anderson-Darling statistic with its p-value from a parametric bootstrap (samples drawn from
   the fitted distribution and refitted, so the p-value accounts for the fitted parameters:
   Stephens 1974, J. Am. Stat. Assoc. 69, 730-737; the tabulated critical values of the plain

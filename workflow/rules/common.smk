@@ -172,6 +172,13 @@ def runtime_minutes(wildcards, threads):
     return max(5, int(math.ceil(3 * estimated_work(scene) / rate / 60)))
 
 
+#: priorities beside the solver jobs' (their work in million particle-steps: 5,863 for the
+#: largest run of the full study, `subflow` at 1.25 mm): a job without inputs that should run
+#: first, and the chain that runs once every run is in (impact tables, load fits, their figures)
+FIRST_PRIORITY = 100000
+TAIL_PRIORITY = 10000
+
+
 def cost_priority(wildcards):
     """Scheduling priority: the estimated work in million original-method particle-steps
     (solver.cost.estimated_work: the sub-flow counts twice), so that the longest runs start

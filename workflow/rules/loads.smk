@@ -11,6 +11,9 @@ rule impact_tables:
     params:
         identities=impact_identities(),
         declustering_periods=LOADS.get("declustering_periods", 0.25),
+    # the tables, the fits and their figures are the chain that ends the study once the last
+    # run is in: ahead of the other figures (a 2-thread job waits until both cores are free)
+    priority: TAIL_PRIORITY
     log:
         "reports/logs/impact_tables.log",
     script:
@@ -32,6 +35,7 @@ rule load_statistics:
         rolling=ROLLING_CASES[0] if ROLLING_CASES else None,
         settings=LOADS,
     threads: 2
+    priority: TAIL_PRIORITY
     log:
         "reports/logs/load_statistics.log",
     script:
@@ -48,6 +52,7 @@ rule impact_exceedance_figure:
     params:
         case=LOAD_CASE,
         settings=LOADS,
+    priority: TAIL_PRIORITY
     log:
         "reports/logs/impact_exceedance_figure.log",
     script:
@@ -62,6 +67,7 @@ rule spheric10_qq_figure:
         **figure_outputs("spheric10_qq", "../report/spheric10_qq.rst", "Loads"),
     params:
         case=ROLLING_CASES[0] if ROLLING_CASES else None,
+    priority: TAIL_PRIORITY
     log:
         "reports/logs/spheric10_qq_figure.log",
     script:
@@ -70,7 +76,9 @@ rule spheric10_qq_figure:
 
 rule spheric10_measured_fits:
     # the measured repetitions' own fits, as `python -m solver.analysis.loads --measured
-    # spheric10` prints them (no run needed: it runs beside the solver jobs)
+    # spheric10` prints them (no run needed: first, beside the longest solver job, not at the
+    # end where the jobs that wait for every run queue behind it)
+    priority: FIRST_PRIORITY
     output:
         "reports/data/spheric10_measured_fits.csv",
     params:

@@ -21,7 +21,7 @@ if sm.params.case:
     for (method, l0), runs in mine.groupby(["method", "l0_mm"]):
         table = pd.read_csv(folder / sm.params.case / method / f"l0_{l0:g}_ensemble.csv")
         jobs.append((sm.params.case, method, float(l0), runs, table, settings))
-# the groups are independent (their bootstraps take about 25 s each): one process per thread
+# the groups are independent (their bootstraps take 3-4 s each): one process per thread
 if sm.threads > 1 and len(jobs) > 1:
     with ProcessPoolExecutor(max_workers=min(sm.threads, len(jobs))) as pool:
         futures = [pool.submit(loads.group_statistics, *job) for job in jobs]
