@@ -34,7 +34,10 @@ rule load_statistics:
         case=LOAD_CASE,
         rolling=ROLLING_CASES[0] if ROLLING_CASES else None,
         settings=LOADS,
-    threads: 2
+    # one thread: the groups take 3-4 s each since the compiled objectives, and a 2-thread job
+    # waited 27 s for both cores while the other figures took turns on the free one (fresh
+    # clone, 2026-12-24); `threads: 2` fits the groups on two processes
+    threads: 1
     priority: TAIL_PRIORITY
     log:
         "reports/logs/load_statistics.log",
