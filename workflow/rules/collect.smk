@@ -23,6 +23,8 @@ rule study_tables:
             caption="../report/stability_table.rst",
             category="Stability",
         ),
+    # members.csv feeds the load statistics: on the chain that ends the study (common.smk)
+    priority: TAIL_PRIORITY
     log:
         "reports/logs/study_tables.log",
     script:

@@ -36,7 +36,7 @@ rule load_statistics:
         settings=LOADS,
     # one thread: the groups take 3-4 s each since the compiled objectives, and a 2-thread job
     # waited 27 s for both cores while the other figures took turns on the free one (fresh
-    # clone, 2026-12-24); `threads: 2` fits the groups on two processes
+    # clone, 2026-12-24); with `threads: 2` the groups run on two processes
     threads: 1
     priority: TAIL_PRIORITY
     log:
