@@ -1,0 +1,125 @@
+"""The sub-flow's projection made consistent, on the resting lattice of the still-water column:
+groundwork for issue 39 (docs/subflow.md, "A consistent projection on the resting lattice").
+
+    python workflow/tools/consistent_projection.py [l0 ...]      # default 0.02 0.01 (m)
+
+The gradient ``G`` is the sub-flow's of eq. (11) as the scene configures it
+(:func:`solver.operators.corrected_gradient_at`: the moment-matrix correction, the local
+normalisation, ``P_j - P_i``), read off column by column: ``G[:, k]`` is the gradient at every
+fluid particle of a pressure that is 1 at node ``k`` and 0 elsewhere, over the non-dummy nodes.
+With equal particle masses the divergence adjoint to it is ``D = -G^T``, and ``L = D G`` makes
+the projection exact for its own operators: ``P`` minimises ``|u* - dt / rho G P|``, so one
+projection leaves ``D u = 0`` to round-off. Dense linear algebra (numpy's SVD and least
+squares): a prototype to measure what such a projection needs, not a solver.
+
+On the hydrostatic scene at rest, after one sub-flow step (which sets the Dirichlet set of the
+sub-flow, ``unknown_ale``), ``u* = -g dt`` on every fluid particle, and it prints, for two sets
+of pressure unknowns:
+
+- ``sub-flow set``: the unknowns of ``unknown_ale`` (wall particles near the surface are
+  Dirichlet there, as in the MPS step);
+- ``walls free``: every fluid unknown of ``unknown_ale`` and every wall particle;
+
+the wall nodes that no fluid gradient reads (their pressure is free), the smallest singular
+values of ``G`` over the other unknowns (the null space of ``L``) and where their modes live,
+``max |u| / (g dt)`` after the projection, and the pressure against ``rho g (h - y)`` (``h`` the
+Dirichlet row of the fluid).
+"""
+
+import sys
+
+import numpy as np
+
+from solver.kinds import DUMMY, FLUID, WALL
+from solver.operators import NON_DUMMY, corrected_gradient_at
+from solver.scene import load_scene
+from solver.simulation import Simulation
+
+DT = 1e-3  # s: the projection's dt (the result is independent of it)
+
+
+def gradient_matrix(sim):
+    """``G`` (2 n_fluid x N): rows (x, y) of every fluid particle, a column per particle (zero
+    for dummies), and the fluid indices."""
+    lat, kind, position = sim.lattice, sim.kind, sim.position
+    sf = sim.config.subflow
+    start, index = sim.neighbours(lat.re_gradient)
+    fluid = np.flatnonzero(kind == FLUID)
+    matrix = np.zeros((2 * fluid.size, kind.size))
+    unit = np.zeros(kind.size)
+    for k in np.flatnonzero(kind != DUMMY):
+        unit[:] = 0.0
+        unit[k] = 1.0
+        for row, i in enumerate(fluid):
+            matrix[2 * row : 2 * row + 2, k] = corrected_gradient_at(
+                i, position, unit, kind, NON_DUMMY, start, index, lat.re_gradient,
+                lat.re_gradient**2, lat.n0_gradient, sf.normalisation == "local", False,
+                sf.operators == "corrected",
+            )  # fmt: skip
+    return matrix, fluid
+
+
+def report(sim, matrix, fluid, unknowns, label):
+    """Print the measures of the module docstring for the pressure unknowns ``unknowns``."""
+    kind, position = sim.kind, sim.position
+    rho, g = sim.density, sim.config.gravity
+    read = np.abs(matrix[:, unknowns]).sum(axis=0) > 0
+    unread = unknowns[~read]
+    unknowns = unknowns[read]
+    g_u = matrix[:, unknowns]
+    _, singular, modes = np.linalg.svd(g_u, full_matrices=False)
+    u_star = np.zeros(2 * fluid.size)
+    u_star[1::2] = -g * DT
+    pressure = np.linalg.lstsq(g_u * DT / rho, u_star, rcond=None)[0]
+    residual = u_star - DT / rho * g_u @ pressure
+    dirichlet = fluid[~sim.method.unknown_ale[fluid]]
+    h = position[dirichlet, 1].mean()
+    hydrostatic = rho * g * (h - position[unknowns, 1])
+    is_fluid = kind[unknowns] == FLUID
+    bottom = rho * g * (h - position[fluid, 1].min())
+    print(f"  {label}: {unknowns.size} unknowns ({np.sum(~is_fluid)} wall)")
+    print(f"    left out: {unread.size} wall nodes that no fluid gradient reads")
+    small = ", ".join(f"{s:.2g}" for s in singular[-5:][::-1])
+    print(f"    singular values of G: largest {singular[0]:.3g}, smallest {small}")
+    for k in range(1, 4):
+        mode = modes[-k]
+        on_walls = np.sum(mode[~is_fluid] ** 2)
+        peak = unknowns[np.argmax(np.abs(mode))]
+        print(
+            f"      mode {k}: {on_walls:.3f} of it on wall nodes, largest at "
+            f"({position[peak, 0]:.3f}, {position[peak, 1]:.3f}) m"
+        )
+    l0 = sim.l0
+    checker = (-1.0) ** np.rint(position[unknowns, 0] / l0 + position[unknowns, 1] / l0)
+    ratio = np.linalg.norm(g_u @ checker) / np.linalg.norm(checker)
+    print(f"    checkerboard (-1)^(i+j) over the unknowns: |G c| / |c| = {ratio:.3g}")
+    print(f"    after one projection max |u| / (g dt) = {np.abs(residual).max() / (g * DT):.3g}")
+    error = np.abs(pressure - hydrostatic)[is_fluid].max() / bottom
+    print(f"    fluid P - rho g (h - y): at most {error:.3g} of the bottom pressure")
+    print(
+        f"    wall P {pressure[~is_fluid].min():.4g} .. {pressure[~is_fluid].max():.4g} Pa "
+        f"(hydrostatic extension {hydrostatic[~is_fluid].min():.4g} .. "
+        f"{hydrostatic[~is_fluid].max():.4g})"
+    )
+
+
+def main(spacings):
+    for l0 in spacings:
+        scene = load_scene(
+            "hydrostatic",
+            [f"resolution.l0={l0}", "method=subflow", "time.end=0.0001",
+             "time.output_interval=0.0001", "snapshots=[]"],
+        )  # fmt: skip
+        sim = Simulation(scene)
+        sim.run()  # one step: the sub-flow's Dirichlet set
+        matrix, fluid = gradient_matrix(sim)
+        kind = sim.kind
+        print(f"l0 = {l0} m: {fluid.size} fluid, {np.sum(kind == WALL)} wall particles")
+        subflow_set = np.flatnonzero(sim.method.unknown_ale & (kind != DUMMY))
+        report(sim, matrix, fluid, subflow_set, "sub-flow set")
+        free_walls = np.flatnonzero((sim.method.unknown_ale & (kind == FLUID)) | (kind == WALL))
+        report(sim, matrix, fluid, free_walls, "walls free")
+
+
+if __name__ == "__main__":
+    main([float(a) for a in sys.argv[1:]] or [0.02, 0.01])
