@@ -19,6 +19,8 @@ of pressure unknowns:
 - ``sub-flow set``: the unknowns of ``unknown_ale`` (wall particles near the surface are
   Dirichlet there, as in the MPS step);
 - ``walls free``: every fluid unknown of ``unknown_ale`` and every wall particle;
+- ``wall condition``: the fluid unknowns alone, the wall pressure extrapolated from the
+  fluid's (:func:`wall_extrapolation`, Adami, Hu & Adams 2012);
 
 the wall nodes that no fluid gradient reads (their pressure is free), the smallest singular
 values of ``G`` over the other unknowns (the null space of ``L``) and where their modes live,
@@ -103,6 +105,70 @@ def report(sim, matrix, fluid, unknowns, label):
     )
 
 
+def wall_extrapolation(sim, radius):
+    """The wall pressure as a linear map of the fluid's, ``P_w = E P_f + b``: the Neumann
+    condition of Adami, Hu & Adams 2012 (J. Comput. Phys. 231, 7057-7075, eq. 27) with the
+    project's weight ``w(r) = re / r - 1``,
+    ``P_w = sum_f w_wf (P_f + rho (g - a_w) . (r_w - r_f)) / sum_f w_wf`` over the fluid
+    particles within ``radius`` (the tank at rest: ``a_w = 0``, ``g = (0, -g)``).  Returns
+    ``(E, b, walls)``: ``E`` (N x N, nonzero in the wall rows only), ``b`` (N) and the wall
+    particles that have fluid neighbours."""
+    kind, position = sim.kind, sim.position
+    rho, g = sim.density, sim.config.gravity
+    start, index = sim.start, sim.index
+    extrapolation = np.zeros((kind.size, kind.size))
+    offset = np.zeros(kind.size)
+    walls = []
+    for w in np.flatnonzero(kind == WALL):
+        total = 0.0
+        for k in range(start[w], start[w + 1]):
+            f = index[k]
+            r = np.hypot(*(position[f] - position[w]))
+            if kind[f] != FLUID or r >= radius:
+                continue
+            weight = radius / r - 1.0
+            extrapolation[w, f] += weight
+            offset[w] += weight * rho * (-g) * (position[w, 1] - position[f, 1])
+            total += weight
+        if total > 0.0:
+            extrapolation[w] /= total
+            offset[w] /= total
+            walls.append(w)
+    return extrapolation, offset, np.array(walls, np.int64)
+
+
+def report_wall_condition(sim, matrix, fluid, radius):
+    """The projection with the fluid unknowns of ``unknown_ale`` only and the wall pressure
+    from :func:`wall_extrapolation` within ``radius``: ``G P = (G_f + G_w E) P_f + G_w b``."""
+    kind, position = sim.kind, sim.position
+    rho, g = sim.density, sim.config.gravity
+    extrapolation, offset, walls = wall_extrapolation(sim, radius)
+    unknowns = fluid[sim.method.unknown_ale[fluid]]
+    on_walls = matrix[:, walls]
+    effective = matrix[:, unknowns] + on_walls @ extrapolation[np.ix_(walls, unknowns)]
+    u_star = np.zeros(2 * fluid.size)
+    u_star[1::2] = -g * DT
+    target = u_star - DT / rho * on_walls @ offset[walls]
+    pressure = np.linalg.lstsq(effective * DT / rho, target, rcond=None)[0]
+    residual = target - DT / rho * effective @ pressure
+    singular = np.linalg.svd(effective, compute_uv=False)
+    dirichlet = fluid[~sim.method.unknown_ale[fluid]]
+    h = position[dirichlet, 1].mean()
+    bottom = rho * g * (h - position[fluid, 1].min())
+    error = np.abs(pressure - rho * g * (h - position[unknowns, 1])).max() / bottom
+    full = np.zeros(kind.size)
+    full[unknowns] = pressure
+    wall_pressure = extrapolation[walls] @ full + offset[walls]
+    wall_error = np.abs(wall_pressure - rho * g * (h - position[walls, 1])).max()
+    small = ", ".join(f"{s:.2g}" for s in singular[-3:][::-1])
+    print(f"  wall condition (Adami et al. 2012, fluid within {radius / sim.l0:.1f} l0):")
+    print(f"    {unknowns.size} unknowns, all fluid; {walls.size} wall particles extrapolated")
+    print(f"    singular values of G: largest {singular[0]:.3g}, smallest {small}")
+    print(f"    after one projection max |u| / (g dt) = {np.abs(residual).max() / (g * DT):.3g}")
+    print(f"    fluid P - rho g (h - y): at most {error:.3g} of the bottom pressure")
+    print(f"    wall P - rho g (h - y): at most {wall_error:.3g} Pa")
+
+
 def main(spacings):
     for l0 in spacings:
         scene = load_scene(
@@ -119,6 +185,7 @@ def main(spacings):
         report(sim, matrix, fluid, subflow_set, "sub-flow set")
         free_walls = np.flatnonzero((sim.method.unknown_ale & (kind == FLUID)) | (kind == WALL))
         report(sim, matrix, fluid, free_walls, "walls free")
+        report_wall_condition(sim, matrix, fluid, sim.lattice.re_gradient)
 
 
 if __name__ == "__main__":
