@@ -1,7 +1,10 @@
 """The sub-flow's projection made consistent, on the resting lattice of the still-water column:
 groundwork for issue 39 (docs/subflow.md, "A consistent projection on the resting lattice").
 
-    python workflow/tools/consistent_projection.py [l0 ...]      # default 0.02 0.01 (m)
+    python workflow/tools/consistent_projection.py [l0 ...] [--after T]   # default 0.02 0.01 (m)
+
+``--after T``: on the arrangement the still-water column has after T seconds of the sub-flow
+method (the MPS particles jitter), instead of the resting lattice.
 
 The gradient ``G`` is the sub-flow's of eq. (11) as the scene configures it
 (:func:`solver.operators.corrected_gradient_at`: the moment-matrix correction, the local
@@ -13,19 +16,22 @@ projection leaves ``D u = 0`` to round-off. Dense linear algebra (numpy's SVD an
 squares): a prototype to measure what such a projection needs, not a solver.
 
 On the hydrostatic scene at rest, after one sub-flow step (which sets the Dirichlet set of the
-sub-flow, ``unknown_ale``), ``u* = -g dt`` on every fluid particle, and it prints, for two sets
-of pressure unknowns:
+sub-flow, ``unknown_ale``), ``u* = -g dt`` on every fluid particle, and it prints, for these
+sets of pressure unknowns:
 
 - ``sub-flow set``: the unknowns of ``unknown_ale`` (wall particles near the surface are
   Dirichlet there, as in the MPS step);
 - ``walls free``: every fluid unknown of ``unknown_ale`` and every wall particle;
 - ``wall condition``: the fluid unknowns alone, the wall pressure extrapolated from the
-  fluid's (:func:`wall_extrapolation`, Adami, Hu & Adams 2012);
+  fluid's (:func:`wall_extrapolation`, Adami, Hu & Adams 2012), with ``P = 0`` on the
+  Dirichlet particles, and again with ``rho g (h - y)`` there (a diagnosis: it shows what the
+  free-surface condition costs);
 
 the wall nodes that no fluid gradient reads (their pressure is free), the smallest singular
 values of ``G`` over the other unknowns (the null space of ``L``) and where their modes live,
-``max |u| / (g dt)`` after the projection, and the pressure against ``rho g (h - y)`` (``h`` the
-Dirichlet row of the fluid).
+``max |u| / (g dt)`` after the projection (and, with the wall condition, how many particles
+keep more than 1e-6 and 1e-2 g dt), and the pressure against ``rho g (h - y)`` (``h`` the mean
+height of the fluid's Dirichlet particles).
 """
 
 import sys
@@ -137,47 +143,68 @@ def wall_extrapolation(sim, radius):
     return extrapolation, offset, np.array(walls, np.int64)
 
 
-def report_wall_condition(sim, matrix, fluid, radius):
+def report_wall_condition(sim, matrix, fluid, radius, surface_values=False):
     """The projection with the fluid unknowns of ``unknown_ale`` only and the wall pressure
-    from :func:`wall_extrapolation` within ``radius``: ``G P = (G_f + G_w E) P_f + G_w b``."""
+    from :func:`wall_extrapolation` within ``radius``: ``G P = (G_f + G_w E) P_f + G_w b``.
+    ``surface_values``: the Dirichlet particles hold ``rho g (h - y)`` instead of 0, a
+    diagnosis only (it uses the answer): what is left is not the free-surface condition's."""
     kind, position = sim.kind, sim.position
     rho, g = sim.density, sim.config.gravity
     extrapolation, offset, walls = wall_extrapolation(sim, radius)
     unknowns = fluid[sim.method.unknown_ale[fluid]]
+    dirichlet = fluid[~sim.method.unknown_ale[fluid]]
+    h = position[dirichlet, 1].mean()
     on_walls = matrix[:, walls]
     effective = matrix[:, unknowns] + on_walls @ extrapolation[np.ix_(walls, unknowns)]
     u_star = np.zeros(2 * fluid.size)
     u_star[1::2] = -g * DT
-    target = u_star - DT / rho * on_walls @ offset[walls]
+    known = np.zeros(kind.size)
+    if surface_values:
+        known[dirichlet] = rho * g * (h - position[dirichlet, 1])
+    wall_known = extrapolation[walls] @ known + offset[walls]
+    target = u_star - DT / rho * (on_walls @ wall_known + matrix[:, dirichlet] @ known[dirichlet])
     pressure = np.linalg.lstsq(effective * DT / rho, target, rcond=None)[0]
     residual = target - DT / rho * effective @ pressure
     singular = np.linalg.svd(effective, compute_uv=False)
-    dirichlet = fluid[~sim.method.unknown_ale[fluid]]
-    h = position[dirichlet, 1].mean()
     bottom = rho * g * (h - position[fluid, 1].min())
     error = np.abs(pressure - rho * g * (h - position[unknowns, 1])).max() / bottom
-    full = np.zeros(kind.size)
+    full = known.copy()
     full[unknowns] = pressure
     wall_pressure = extrapolation[walls] @ full + offset[walls]
     wall_error = np.abs(wall_pressure - rho * g * (h - position[walls, 1])).max()
     small = ", ".join(f"{s:.2g}" for s in singular[-3:][::-1])
-    print(f"  wall condition (Adami et al. 2012, fluid within {radius / sim.l0:.1f} l0):")
+    surface = "rho g (h - y) on the Dirichlet particles" if surface_values else "P = 0 there"
+    reach = radius / sim.l0
+    print(f"  wall condition (Adami et al. 2012, fluid within {reach:.1f} l0), {surface}:")
     print(f"    {unknowns.size} unknowns, all fluid; {walls.size} wall particles extrapolated")
     print(f"    singular values of G: largest {singular[0]:.3g}, smallest {small}")
     print(f"    after one projection max |u| / (g dt) = {np.abs(residual).max() / (g * DT):.3g}")
     print(f"    fluid P - rho g (h - y): at most {error:.3g} of the bottom pressure")
     print(f"    wall P - rho g (h - y): at most {wall_error:.3g} Pa")
+    speed = np.hypot(residual[0::2], residual[1::2]) / (g * DT)
+    dirichlet_rows = ~sim.method.unknown_ale[fluid]
+    for threshold in (1e-6, 1e-2):
+        over = speed > threshold
+        print(
+            f"    |u| > {threshold:g} g dt at {over.sum()} fluid particles, "
+            f"{np.sum(over & dirichlet_rows)} of them Dirichlet; the deepest at "
+            f"{h - position[fluid[over], 1].min():.3f} m "
+            "below the surface row"
+            if over.any()
+            else f"    |u| > {threshold:g} g dt nowhere"
+        )
 
 
-def main(spacings):
+def main(spacings, after=0.0):
+    end = after if after > 0.0 else 0.0001
     for l0 in spacings:
         scene = load_scene(
             "hydrostatic",
-            [f"resolution.l0={l0}", "method=subflow", "time.end=0.0001",
-             "time.output_interval=0.0001", "snapshots=[]"],
+            [f"resolution.l0={l0}", "method=subflow", f"time.end={end}",
+             f"time.output_interval={end}", "snapshots=[]"],
         )  # fmt: skip
         sim = Simulation(scene)
-        sim.run()  # one step: the sub-flow's Dirichlet set
+        sim.run()  # at least one step: the sub-flow's Dirichlet set
         matrix, fluid = gradient_matrix(sim)
         kind = sim.kind
         print(f"l0 = {l0} m: {fluid.size} fluid, {np.sum(kind == WALL)} wall particles")
@@ -186,7 +213,14 @@ def main(spacings):
         free_walls = np.flatnonzero((sim.method.unknown_ale & (kind == FLUID)) | (kind == WALL))
         report(sim, matrix, fluid, free_walls, "walls free")
         report_wall_condition(sim, matrix, fluid, sim.lattice.re_gradient)
+        report_wall_condition(sim, matrix, fluid, sim.lattice.re_gradient, surface_values=True)
 
 
 if __name__ == "__main__":
-    main([float(a) for a in sys.argv[1:]] or [0.02, 0.01])
+    args = sys.argv[1:]
+    after = 0.0
+    if "--after" in args:  # the arrangement after this many seconds of the MPS step
+        k = args.index("--after")
+        after = float(args[k + 1])
+        del args[k : k + 2]
+    main([float(a) for a in args] or [0.02, 0.01], after)
