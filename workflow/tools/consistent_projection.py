@@ -26,6 +26,8 @@ sets of pressure unknowns:
   fluid's (:func:`wall_extrapolation`, Adami, Hu & Adams 2012), with ``P = 0`` on the
   Dirichlet particles, and again with ``rho g (h - y)`` there (a diagnosis: it shows what the
   free-surface condition costs);
+- ``ghost surface``: the wall condition, every fluid particle an unknown, and ``P = 0`` on a
+  ghost node half a spacing outside each Dirichlet particle (:func:`report_ghost_surface`);
 
 the wall nodes that no fluid gradient reads (their pressure is free), the smallest singular
 values of ``G`` over the other unknowns (the null space of ``L``) and where their modes live,
@@ -195,6 +197,65 @@ def report_wall_condition(sim, matrix, fluid, radius, surface_values=False):
         )
 
 
+def report_ghost_surface(sim, fluid, radius):
+    """The projection with the wall condition and ``P = 0`` on a ghost layer instead of on the
+    Dirichlet particles: each Dirichlet particle becomes an unknown and gets a ghost node half
+    a spacing outside it, along the outward normal of its neighbourhood (the direction away
+    from the weighted mean of its neighbours within ``re_gradient``), where ``P = 0``.  The
+    surface of a resting lattice is half a spacing above its top row, so this is exact there."""
+    from solver.neighbours import neighbour_lists
+
+    kind, position, l0 = sim.kind, sim.position, sim.l0
+    rho, g = sim.density, sim.config.gravity
+    lat = sim.lattice
+    dirichlet = fluid[~sim.method.unknown_ale[fluid]]
+    start, index = sim.neighbours(lat.re_gradient)
+    ghosts = np.zeros((dirichlet.size, 2))
+    for n, i in enumerate(dirichlet):
+        pull = np.zeros(2)
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            r = np.hypot(*(position[j] - position[i]))
+            if kind[j] != DUMMY and 0.0 < r < lat.re_gradient:
+                pull += (lat.re_gradient / r - 1.0) * (position[j] - position[i])
+        normal = -pull / np.hypot(*pull)
+        ghosts[n] = position[i] + 0.5 * l0 * normal
+    ext_position = np.vstack([position, ghosts])
+    ext_kind = np.concatenate([kind, np.full(dirichlet.size, WALL, kind.dtype)])
+    ext_start, ext_index, _, _ = neighbour_lists(ext_position, ext_kind, sim.list_radius, 0.0)
+    sf = sim.config.subflow
+    nodes = np.concatenate([fluid, np.flatnonzero(kind == WALL)])
+    matrix = np.zeros((2 * fluid.size, ext_kind.size))
+    unit = np.zeros(ext_kind.size)
+    for k in nodes:
+        unit[:] = 0.0
+        unit[k] = 1.0
+        for row, i in enumerate(fluid):
+            matrix[2 * row : 2 * row + 2, k] = corrected_gradient_at(
+                i, ext_position, unit, ext_kind, NON_DUMMY, ext_start, ext_index,
+                lat.re_gradient, lat.re_gradient**2, lat.n0_gradient,
+                sf.normalisation == "local", False, sf.operators == "corrected",
+            )  # fmt: skip
+    extrapolation, offset, walls = wall_extrapolation(sim, radius)
+    effective = matrix[:, fluid] + matrix[:, walls] @ extrapolation[np.ix_(walls, fluid)]
+    u_star = np.zeros(2 * fluid.size)
+    u_star[1::2] = -g * DT
+    target = u_star - DT / rho * matrix[:, walls] @ offset[walls]
+    pressure = np.linalg.lstsq(effective * DT / rho, target, rcond=None)[0]
+    residual = target - DT / rho * effective @ pressure
+    h = ghosts[:, 1].mean()
+    bottom = rho * g * (h - position[fluid, 1].min())
+    error = np.abs(pressure - rho * g * (h - position[fluid, 1])).max() / bottom
+    speed = np.hypot(residual[0::2], residual[1::2]) / (g * DT)
+    low, high = ghosts[:, 1].min(), ghosts[:, 1].max()
+    print(f"  ghost surface: {dirichlet.size} ghosts with P = 0, half a spacing outside the")
+    print(f"    Dirichlet particles, at heights {low:.4f} .. {high:.4f} m")
+    print(f"    after one projection max |u| / (g dt) = {speed.max():.3g}")
+    print(f"    |u| > 0.01 g dt at {np.sum(speed > 0.01)} of {fluid.size} fluid particles")
+    print(f"    fluid P - rho g (h - y): at most {error:.3g} of the bottom pressure")
+    print("    (h the ghosts' mean height)")
+
+
 def main(spacings, after=0.0):
     end = after if after > 0.0 else 0.0001
     for l0 in spacings:
@@ -214,6 +275,7 @@ def main(spacings, after=0.0):
         report(sim, matrix, fluid, free_walls, "walls free")
         report_wall_condition(sim, matrix, fluid, sim.lattice.re_gradient)
         report_wall_condition(sim, matrix, fluid, sim.lattice.re_gradient, surface_values=True)
+        report_ghost_surface(sim, fluid, sim.lattice.re_gradient)
 
 
 if __name__ == "__main__":
