@@ -48,12 +48,15 @@ from solver.simulation import Simulation
 DT = 1e-3  # s: the projection's dt (the result is independent of it)
 
 
-def gradient_matrix(sim):
+def gradient_matrix(sim, position=None, kind=None, start=None, index=None):
     """``G`` (2 n_fluid x N): rows (x, y) of every fluid particle, a column per particle (zero
-    for dummies), and the fluid indices."""
-    lat, kind, position = sim.lattice, sim.kind, sim.position
+    for dummies), and the fluid indices; on the simulation's arrangement and near list, or on
+    ``position``/``kind`` with their list ``(start, index)`` (the same particles first)."""
+    lat = sim.lattice
     sf = sim.config.subflow
-    start, index = sim.neighbours(lat.re_gradient)
+    if position is None:
+        position, kind = sim.position, sim.kind
+        start, index = sim.neighbours(lat.re_gradient)
     fluid = np.flatnonzero(kind == FLUID)
     matrix = np.zeros((2 * fluid.size, kind.size))
     unit = np.zeros(kind.size)
@@ -69,6 +72,18 @@ def gradient_matrix(sim):
     return matrix, fluid
 
 
+def project(sim, effective, known):
+    """The least-squares pressure of ``u* - dt / rho (effective P + known) = u``, ``u* = -g dt``
+    on every fluid particle, and ``|u| / (g dt)`` per fluid particle after the projection."""
+    rho, g = sim.density, sim.config.gravity
+    u_star = np.zeros(effective.shape[0])
+    u_star[1::2] = -g * DT
+    target = u_star - DT / rho * known
+    pressure = np.linalg.lstsq(effective * DT / rho, target, rcond=None)[0]
+    residual = target - DT / rho * effective @ pressure
+    return pressure, np.hypot(residual[0::2], residual[1::2]) / (g * DT)
+
+
 def report(sim, matrix, fluid, unknowns, label):
     """Print the measures of the module docstring for the pressure unknowns ``unknowns``."""
     kind, position = sim.kind, sim.position
@@ -78,10 +93,7 @@ def report(sim, matrix, fluid, unknowns, label):
     unknowns = unknowns[read]
     g_u = matrix[:, unknowns]
     _, singular, modes = np.linalg.svd(g_u, full_matrices=False)
-    u_star = np.zeros(2 * fluid.size)
-    u_star[1::2] = -g * DT
-    pressure = np.linalg.lstsq(g_u * DT / rho, u_star, rcond=None)[0]
-    residual = u_star - DT / rho * g_u @ pressure
+    pressure, speed = project(sim, g_u, 0.0)
     dirichlet = fluid[~sim.method.unknown_ale[fluid]]
     h = position[dirichlet, 1].mean()
     hydrostatic = rho * g * (h - position[unknowns, 1])
@@ -103,7 +115,7 @@ def report(sim, matrix, fluid, unknowns, label):
     checker = (-1.0) ** np.rint(position[unknowns, 0] / l0 + position[unknowns, 1] / l0)
     ratio = np.linalg.norm(g_u @ checker) / np.linalg.norm(checker)
     print(f"    checkerboard (-1)^(i+j) over the unknowns: |G c| / |c| = {ratio:.3g}")
-    print(f"    after one projection max |u| / (g dt) = {np.abs(residual).max() / (g * DT):.3g}")
+    print(f"    after one projection max |u| / (g dt) = {speed.max():.3g}")
     error = np.abs(pressure - hydrostatic)[is_fluid].max() / bottom
     print(f"    fluid P - rho g (h - y): at most {error:.3g} of the bottom pressure")
     print(
@@ -158,15 +170,13 @@ def report_wall_condition(sim, matrix, fluid, radius, surface_values=False):
     h = position[dirichlet, 1].mean()
     on_walls = matrix[:, walls]
     effective = matrix[:, unknowns] + on_walls @ extrapolation[np.ix_(walls, unknowns)]
-    u_star = np.zeros(2 * fluid.size)
-    u_star[1::2] = -g * DT
     known = np.zeros(kind.size)
     if surface_values:
         known[dirichlet] = rho * g * (h - position[dirichlet, 1])
     wall_known = extrapolation[walls] @ known + offset[walls]
-    target = u_star - DT / rho * (on_walls @ wall_known + matrix[:, dirichlet] @ known[dirichlet])
-    pressure = np.linalg.lstsq(effective * DT / rho, target, rcond=None)[0]
-    residual = target - DT / rho * effective @ pressure
+    pressure, speed = project(
+        sim, effective, on_walls @ wall_known + matrix[:, dirichlet] @ known[dirichlet]
+    )
     singular = np.linalg.svd(effective, compute_uv=False)
     bottom = rho * g * (h - position[fluid, 1].min())
     error = np.abs(pressure - rho * g * (h - position[unknowns, 1])).max() / bottom
@@ -180,10 +190,9 @@ def report_wall_condition(sim, matrix, fluid, radius, surface_values=False):
     print(f"  wall condition (Adami et al. 2012, fluid within {reach:.1f} l0), {surface}:")
     print(f"    {unknowns.size} unknowns, all fluid; {walls.size} wall particles extrapolated")
     print(f"    singular values of G: largest {singular[0]:.3g}, smallest {small}")
-    print(f"    after one projection max |u| / (g dt) = {np.abs(residual).max() / (g * DT):.3g}")
+    print(f"    after one projection max |u| / (g dt) = {speed.max():.3g}")
     print(f"    fluid P - rho g (h - y): at most {error:.3g} of the bottom pressure")
     print(f"    wall P - rho g (h - y): at most {wall_error:.3g} Pa")
-    speed = np.hypot(residual[0::2], residual[1::2]) / (g * DT)
     dirichlet_rows = ~sim.method.unknown_ale[fluid]
     for threshold in (1e-6, 1e-2):
         over = speed > threshold
@@ -223,30 +232,13 @@ def report_ghost_surface(sim, fluid, radius):
     ext_position = np.vstack([position, ghosts])
     ext_kind = np.concatenate([kind, np.full(dirichlet.size, WALL, kind.dtype)])
     ext_start, ext_index, _, _ = neighbour_lists(ext_position, ext_kind, sim.list_radius, 0.0)
-    sf = sim.config.subflow
-    nodes = np.concatenate([fluid, np.flatnonzero(kind == WALL)])
-    matrix = np.zeros((2 * fluid.size, ext_kind.size))
-    unit = np.zeros(ext_kind.size)
-    for k in nodes:
-        unit[:] = 0.0
-        unit[k] = 1.0
-        for row, i in enumerate(fluid):
-            matrix[2 * row : 2 * row + 2, k] = corrected_gradient_at(
-                i, ext_position, unit, ext_kind, NON_DUMMY, ext_start, ext_index,
-                lat.re_gradient, lat.re_gradient**2, lat.n0_gradient,
-                sf.normalisation == "local", False, sf.operators == "corrected",
-            )  # fmt: skip
+    matrix, _ = gradient_matrix(sim, ext_position, ext_kind, ext_start, ext_index)
     extrapolation, offset, walls = wall_extrapolation(sim, radius)
     effective = matrix[:, fluid] + matrix[:, walls] @ extrapolation[np.ix_(walls, fluid)]
-    u_star = np.zeros(2 * fluid.size)
-    u_star[1::2] = -g * DT
-    target = u_star - DT / rho * matrix[:, walls] @ offset[walls]
-    pressure = np.linalg.lstsq(effective * DT / rho, target, rcond=None)[0]
-    residual = target - DT / rho * effective @ pressure
+    pressure, speed = project(sim, effective, matrix[:, walls] @ offset[walls])
     h = ghosts[:, 1].mean()
     bottom = rho * g * (h - position[fluid, 1].min())
     error = np.abs(pressure - rho * g * (h - position[fluid, 1])).max() / bottom
-    speed = np.hypot(residual[0::2], residual[1::2]) / (g * DT)
     low, high = ghosts[:, 1].min(), ghosts[:, 1].max()
     print(f"  ghost surface: {dirichlet.size} ghosts with P = 0, half a spacing outside the")
     print(f"    Dirichlet particles, at heights {low:.4f} .. {high:.4f} m")
