@@ -31,20 +31,17 @@ WHAT = "scene"
 def smoothstep(s):
     """Quintic ramp and its first two derivatives with respect to s (s clipped to [0, 1]).
 
-    A scalar ``s`` (the solver's one time per step) takes plain float arithmetic: numpy's
-    clip and where on a 0-d array cost about 8 us a call."""
+    A scalar ``s`` (the solver's one time per step) is clipped in plain floats: numpy's clip
+    and where on a 0-d array cost about 8 us a call."""
     if np.ndim(s) == 0:
         s = min(max(float(s), 0.0), 1.0)
-        inside = 0.0 < s < 1.0
-        r = 10 * s**3 - 15 * s**4 + 6 * s**5
-        dr = 30 * s**2 - 60 * s**3 + 30 * s**4 if inside else 0.0
-        ddr = 60 * s - 180 * s**2 + 120 * s**3 if inside else 0.0
-        return r, dr, ddr
-    s = np.clip(s, 0.0, 1.0)
-    inside = (s > 0.0) & (s < 1.0)
+        inside = float(0.0 < s < 1.0)
+    else:
+        s = np.clip(s, 0.0, 1.0)
+        inside = (s > 0.0) & (s < 1.0)
     r = 10 * s**3 - 15 * s**4 + 6 * s**5
-    dr = np.where(inside, 30 * s**2 - 60 * s**3 + 30 * s**4, 0.0)
-    ddr = np.where(inside, 60 * s - 180 * s**2 + 120 * s**3, 0.0)
+    dr = inside * (30 * s**2 - 60 * s**3 + 30 * s**4)
+    ddr = inside * (60 * s - 180 * s**2 + 120 * s**3)
     return r, dr, ddr
 
 
