@@ -330,6 +330,87 @@ def velocity_laplacian_gradient_sums_at(
 
 
 @numba.njit(inline="always")
+def upwind_convection_at(i, position, values, kind, start, index, re, re2, rel_x, rel_y, dt):
+    """First-order upwind ALE convection ``((u_ALE - u) . grad) u_ALE`` of eq. (8) at ``i``,
+    with the relative velocity ``(rel_x, rel_y)``, limited so that one step of it makes no new
+    extremum.  Returns ``(cx, cy)``.
+
+    The gradient of each component is the least-squares (moment-matrix corrected) form of
+    eq. (1), ``M_U^-1 sum_j w (u_j - u_i) r_ij / r^2``, over the *upstream* fluid neighbours
+    ``U = {j : r_ij . rel < 0}`` within ``re`` only: exact for a linear field when ``M_U`` is
+    well conditioned (else the MPS normalisation ``d / sum_U w``; no convection without an
+    upstream neighbour).  Upwinding is the standard cure of the centred explicit advection,
+    which amplifies every mode (e.g. LeVeque 2002, Finite Volume Methods for Hyperbolic
+    Problems, ch. 4 and 8).  The limiter: ``-dt c`` of each component is clipped to the range
+    of ``u_j - u_i`` over ``U``, so ``u_i - dt c`` stays within the upstream values (a
+    max-principle bound; it acts where ``dt |rel|`` exceeds the upstream distances).
+    """
+    if rel_x == 0.0 and rel_y == 0.0:
+        return 0.0, 0.0
+    xi = position[i, 0]
+    yi = position[i, 1]
+    ui = values[i, 0]
+    vi = values[i, 1]
+    gux = 0.0
+    guy = 0.0
+    gvx = 0.0
+    gvy = 0.0
+    wsum = 0.0
+    mxx = 0.0
+    mxy = 0.0
+    myy = 0.0
+    du_lo = 0.0
+    du_hi = 0.0
+    dv_lo = 0.0
+    dv_hi = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = index[k]
+        if kind[j] != FLUID:
+            continue
+        dx = position[j, 0] - xi
+        dy = position[j, 1] - yi
+        r2 = dx * dx + dy * dy
+        if r2 >= re2 or r2 == 0.0 or dx * rel_x + dy * rel_y >= 0.0:
+            continue
+        w = weight_r2(r2, re, re2, True)
+        f = w / r2
+        du = values[j, 0] - ui
+        dv = values[j, 1] - vi
+        gux += f * du * dx
+        guy += f * du * dy
+        gvx += f * dv * dx
+        gvy += f * dv * dy
+        mxx += f * dx * dx
+        mxy += f * dx * dy
+        myy += f * dy * dy
+        wsum += w
+        du_lo = min(du_lo, du)
+        du_hi = max(du_hi, du)
+        dv_lo = min(dv_lo, dv)
+        dv_hi = max(dv_hi, dv)
+    if wsum == 0.0:
+        return 0.0, 0.0
+    det = mxx * myy - mxy * mxy
+    if det > 1e-3 * (mxx + myy) ** 2:
+        ax = (myy * gux - mxy * guy) / det
+        ay = (mxx * guy - mxy * gux) / det
+        bx = (myy * gvx - mxy * gvy) / det
+        by = (mxx * gvy - mxy * gvx) / det
+    else:
+        s = DIM / wsum
+        ax = s * gux
+        ay = s * guy
+        bx = s * gvx
+        by = s * gvy
+    cx = rel_x * ax + rel_y * ay
+    cy = rel_x * bx + rel_y * by
+    # the step's change -dt c within the upstream range of u_j - u_i
+    cx = -min(max(-dt * cx, du_lo), du_hi) / dt
+    cy = -min(max(-dt * cy, dv_lo), dv_hi) / dt
+    return cx, cy
+
+
+@numba.njit(inline="always")
 def divergence_at(
     i, position, velocity, kind, selection, start, index, re, re2, n0, local, corrected
 ):

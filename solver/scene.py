@@ -130,6 +130,18 @@ def _check_semantics(scene: dict) -> None:
             reason = str(exc).split(": ", 1)[-1].splitlines()[0]
             raise _fail("motion.file", scene["motion"]["file"], reason) from None
 
+    subflow = scene.get("subflow") or {}
+    if subflow.get("projection") == "consistent":
+        # the consistent projection needs a gradient linear in P (solver.projection)
+        for key in ("gradient_minimum_pressure", "clip_negative_pressure"):
+            if subflow[key]:
+                raise _fail(
+                    f"subflow.{key}",
+                    True,
+                    "must be false with subflow.projection: consistent (its pressure equation "
+                    "is built from a gradient linear in P, and the projection uses P as solved)",
+                )
+
     if l0 > length / MIN_PARTICLES_ACROSS or l0 > height / MIN_PARTICLES_ACROSS:
         limit = min(length, height) / MIN_PARTICLES_ACROSS
         raise _fail(

@@ -43,6 +43,7 @@ from solver.operators import (
     SUM_FASTMATH,
     corrected_gradient_at,
     poisson_row_at,
+    upwind_convection_at,
     velocity_laplacian_gradient_sums_at,
     weight_within,
     weighted_mean_at,
@@ -64,11 +65,14 @@ def predict(
     body_force,
     dt,
     convection,
+    upwind,
     out,
 ):
     """Eq. (8): ``u*_ALE = u_ALE + dt [-((u_ALE - u) . grad) u_ALE + g + nu lap u_ALE]``.
 
-    Writes ``out`` for every particle: fluid particles get the predicted velocity, wall and dummy
+    The convection term by eq. (1) over the fluid neighbours (centred) or, with ``upwind``, by
+    :func:`solver.operators.upwind_convection_at` (upstream neighbours, limited).  Writes
+    ``out`` for every particle: fluid particles get the predicted velocity, wall and dummy
     particles the wall velocity (zero in the tank frame).
     """
     re_gradient2 = re_gradient * re_gradient
@@ -96,7 +100,12 @@ def predict(
         )
         cx = 0.0
         cy = 0.0
-        if convection and wsum > 0.0:
+        if convection and upwind:
+            cx, cy = upwind_convection_at(
+                i, position, velocity_ale, kind, start, index, re_gradient, re_gradient2,
+                ui - node_velocity[i, 0], vi - node_velocity[i, 1], dt,
+            )  # fmt: skip
+        elif convection and wsum > 0.0:
             s = DIM / wsum
             rel_x = ui - node_velocity[i, 0]
             rel_y = vi - node_velocity[i, 1]
@@ -394,6 +403,23 @@ def surface_set(
             if covered(position, kind, start, index, re, cone_cosine, i):
                 out_unknown[i] = True
                 count += 1
+    return count
+
+
+@numba.njit(parallel=True, cache=True)
+def surface_band(position, kind, unknown, start, index, re, asymmetry_limit, band):
+    """The free-surface band of :func:`pressure_system` without the system: ``band[i]`` True for
+    the fluid Dirichlet particles and the fluid unknowns with :func:`asymmetry` above
+    ``asymmetry_limit`` (the consistent projection, solver.projection, builds its own system).
+    Returns the number of band particles."""
+    count = 0
+    for i in prange(position.shape[0]):
+        band[i] = False
+        if kind[i] != FLUID:
+            continue
+        if not unknown[i] or asymmetry(position, kind, start, index, re, i) > asymmetry_limit:
+            band[i] = True
+            count += 1
     return count
 
 

@@ -329,7 +329,7 @@ def test_predict_is_the_shared_laplacian_and_gradient(particles):
     viscous = np.zeros_like(position)
     subflow.predict(
         position, velocity, velocity, kind, start, index, RE_SMALL, RE_LAP, coef, 1.0,
-        np.zeros_like(position), 1.0, False, viscous,
+        np.zeros_like(position), 1.0, False, False, viscous,
     )  # fmt: skip
     lap = coef * _at(
         operators.laplacian_sum_vector_at, n, position, velocity, kind, operators.ALL_NEIGHBOURS,
@@ -341,7 +341,7 @@ def test_predict_is_the_shared_laplacian_and_gradient(particles):
     convected = np.zeros_like(position)
     subflow.predict(
         position, velocity, np.zeros_like(velocity), kind, start, index, RE_SMALL, RE_LAP, coef,
-        0.0, np.zeros_like(position), 1.0, True, convected,
+        0.0, np.zeros_like(position), 1.0, True, False, convected,
     )  # fmt: skip
     grad_u, grad_v = np.zeros_like(position), np.zeros_like(position)
     for component, grad in ((0, grad_u), (1, grad_v)):
@@ -418,3 +418,59 @@ def test_project_is_the_shared_corrected_gradient(particles, use_minimum):
     fluid = kind == FLUID
     expected = velocity - 1e-3 / 1000.0 * grad
     assert np.allclose(out[fluid], expected[fluid], rtol=1e-12, atol=1e-15)
+
+
+def _interior(position, margin):
+    low, high = position.min(axis=0) + margin, position.max(axis=0) - margin
+    return np.all((position > low) & (position < high), axis=1)
+
+
+def test_upwind_convection_is_exact_for_a_linear_field_on_a_disordered_set(particles):
+    """The upstream least-squares gradient of upwind_convection_at is exact for a linear
+    velocity field wherever the upstream moment matrix is well conditioned (the interior of the
+    jittered set), and the limiter does not act at a small dt."""
+    position, kind, start, index, _, _, _ = particles
+    x, y = position.T
+    field = np.column_stack([0.3 * x - 0.7 * y + 0.1, 1.1 * x + 0.2 * y])
+    rel = np.array([0.4, -0.25])
+    expected = np.array([0.3 * rel[0] - 0.7 * rel[1], 1.1 * rel[0] + 0.2 * rel[1]])
+    inside = np.flatnonzero(_interior(position, RE_SMALL + L0) & (kind == FLUID))
+    assert inside.size > 200
+    for i in inside:
+        got = operators.upwind_convection_at(
+            i, position, field, kind, start, index, RE_SMALL, RE_SMALL**2, *rel, 1e-4
+        )
+        assert np.allclose(got, expected, rtol=1e-10, atol=1e-12)
+
+
+def test_upwind_convection_reads_only_upstream_and_makes_no_new_extremum(particles):
+    """Changing a downstream neighbour changes nothing; at a large dt the step's change of
+    each component stays within the upstream neighbours' values (the limiter)."""
+    position, kind, start, index, velocity, _, _ = particles
+    rel = np.array([1.0, 0.5])
+    inside = np.flatnonzero(_interior(position, RE_SMALL + L0) & (kind == FLUID))
+    clipped = 0
+    for i in inside[::7]:
+        before = operators.upwind_convection_at(
+            i, position, velocity, kind, start, index, RE_SMALL, RE_SMALL**2, *rel, 1e-3
+        )
+        changed = velocity.copy()
+        near = index[start[i] : start[i + 1]]
+        downstream = near[((position[near] - position[i]) @ rel) > 0]
+        changed[downstream] += 5.0
+        after = operators.upwind_convection_at(
+            i, position, changed, kind, start, index, RE_SMALL, RE_SMALL**2, *rel, 1e-3
+        )
+        assert after == before
+        dt = 10.0
+        cx, cy = operators.upwind_convection_at(
+            i, position, velocity, kind, start, index, RE_SMALL, RE_SMALL**2, *rel, dt
+        )
+        upstream = near[((position[near] - position[i]) @ rel < 0) & (kind[near] == FLUID)]
+        upstream = upstream[np.hypot(*(position[upstream] - position[i]).T) < RE_SMALL]
+        for component, c in ((0, cx), (1, cy)):
+            new = velocity[i, component] - dt * c
+            values = np.append(velocity[upstream, component], velocity[i, component])
+            assert values.min() - 1e-12 <= new <= values.max() + 1e-12
+            clipped += new in (values.min(), values.max())
+    assert clipped > 10  # the limiter acted

@@ -31,7 +31,8 @@ def test_divergence_eq9_exact_for_linear_velocity(lattice, local):
     assert np.allclose(rhs[interior], -density * 2.0 / dt, rtol=1e-10)
 
 
-def test_predict_eq8_convection_of_a_linear_field(lattice):
+@pytest.mark.parametrize("upwind", [False, True])
+def test_predict_eq8_convection_of_a_linear_field(lattice, upwind):
     position, kind, start, index, interior, c = lattice
     x, y = position.T
     velocity_ale = np.column_stack([0.3 * x + 0.1 * y, -0.2 * x + 0.4 * y])
@@ -53,6 +54,7 @@ def test_predict_eq8_convection_of_a_linear_field(lattice):
         np.tile([0.0, gy], (len(position), 1)),
         dt,
         True,
+        upwind,
         out,
     )
     # (rel . grad) u = (0.05 * 0.3 - 0.02 * 0.1, 0.05 * -0.2 - 0.02 * 0.4); lap u = 0

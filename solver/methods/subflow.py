@@ -9,7 +9,7 @@ import time as wallclock
 
 import numpy as np
 
-from solver import guards, subflow
+from solver import guards, projection, subflow
 from solver.methods.base import PressureField, SolveReport
 from solver.methods.original import OriginalMethod
 from solver.operators import DIM
@@ -46,6 +46,35 @@ SUBFLOW_SCHEMA = mapping(
             "docs/subflow.md.",
             ["mps", "corrected"],
             "corrected",
+        ),
+        "projection": enum(
+            "Pressure equation of the projection: approximate = eq. (10) as printed, the "
+            "Laplacian of eq. (3) with the divergence of eq. (9) (the two do not compose, so "
+            "one projection leaves a divergence); consistent = the equation built from the "
+            "gradient of eq. (11) itself, (G^T G) P = rho / dt G^T u*, with the wall pressure "
+            "from the fluid's (Adami, Hu & Adams 2012) and P_ALE = 0 on the Dirichlet "
+            "particles, so that D u_ALE = 0 to the solver tolerance (solver.projection; "
+            "needs gradient_minimum_pressure false). Measured: docs/subflow.md (issue 39).",
+            ["approximate", "consistent"],
+            "approximate",
+        ),
+        "convection_scheme": enum(
+            "Discretisation of the convection term of eq. (8): central = eq. (1) over the "
+            "fluid neighbours (explicit and centred, it amplifies every mode); upwind = the "
+            "corrected gradient over the upstream neighbours, limited to make no new extremum "
+            "(solver.operators.upwind_convection_at). Chosen by measurement, docs/subflow.md "
+            "(issue 39).",
+            ["central", "upwind"],
+            "central",
+        ),
+        "surface_nodes": enum(
+            "Fluid Dirichlet particles in the consistent projection (projection: "
+            "consistent): material = their u_ALE is the node velocity (they are the free "
+            "surface, which moves with the particles) and enters the divergence constraint, "
+            "so D u_ALE = 0 holds over every fluid row; free = their u_ALE is left to the "
+            "least-squares projection. Chosen by measurement, docs/subflow.md (issue 39).",
+            ["free", "material"],
+            "free",
         ),
         "convection": boolean(
             "Keep the ALE convection term -((u_ALE - u) . grad) u_ALE of eq. (8).", True
@@ -235,6 +264,8 @@ class SubflowMethod(OriginalMethod):
         self.rhs_ale = np.zeros(n)
         self.surface_band = np.zeros(n, np.bool_)  # marked by subflow.pressure_system
         self.unknown_ale = np.zeros(n, np.bool_)
+        if sf.projection == "consistent":
+            self.consistent = projection.ConsistentProjection(n, sim.config.pressure_solver.method)
         if sf.relaxation == "smoothed":
             # scratch of subflow.relax_towards_smoothed_particles: <u>_i, and no particle left
             # out of the mean but the non-fluid ones
@@ -273,7 +304,6 @@ class SubflowMethod(OriginalMethod):
         sim = self.sim
         lat = sim.lattice
         sf = sim.config.subflow
-        ps = sim.config.pressure_solver
         self.steps_done += 1
         if sf.resync_interval and self.steps_done % sf.resync_interval == 0:
             self.velocity_ale[:] = self.velocity_start
@@ -334,8 +364,48 @@ class SubflowMethod(OriginalMethod):
             self.body_force,
             dt,
             sf.convection,
+            sf.convection_scheme == "upwind",
             self.velocity_star_ale,
         )
+        if sf.projection == "consistent":
+            # incompressible without a sound speed: (C1) needs no shift to be definite
+            self.consistent_step(
+                dt, unknown, shift if compressible else 0.0, compressible, node_velocity
+            )
+        else:
+            self.approximate_step(dt, unknown, shift, compressible)
+        if sf.surface_velocity != "free":
+            band = self.surface_band
+            if sf.surface_velocity == "particle":
+                self.velocity_ale[band] = sim.velocity[band]
+            else:
+                subflow.extrapolate_band(
+                    self.position_start,
+                    self.velocity_ale,
+                    sim.velocity,
+                    sim.kind,
+                    band,
+                    sim.start,
+                    sim.index,
+                    lat.re_laplacian,
+                )
+        if sf.reset_deviation > 0.0:
+            self.subflow_resets += subflow.reset_runaways(
+                self.velocity_ale,
+                sim.velocity,
+                sim.kind,
+                sf.reset_deviation * sim.speed_ref,
+                sf.reset_criterion == "speed",
+            )
+
+    def approximate_step(self, dt, unknown, shift, compressible):
+        """Eqs. (9)-(11) as printed (``subflow.projection: approximate``): the right-hand side
+        from the divergence of eq. (9), the Laplacian of eq. (3), the gradient of eq. (11)."""
+        sim = self.sim
+        lat = sim.lattice
+        sf = sim.config.subflow
+        ps = sim.config.pressure_solver
+        coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
         # the MPS solve of this step is done and nothing reads its matrix again, so eq. (10) is
         # assembled into the same buffers (in the same neighbour pass as its right-hand side)
         # and set up in the same solver object (work space, aggregation buffers): one set, not
@@ -392,29 +462,29 @@ class SubflowMethod(OriginalMethod):
             dt,
             self.velocity_ale,
         )
+
+    def consistent_step(self, dt, unknown, shift, compressible, node_velocity):
+        """The consistent projection (``subflow.projection: consistent``, solver.projection):
+        ``(G^T G + shift) P_ALE = rho / dt G^T u* - G^T k (+ shift P^n)`` with ``G`` the
+        gradient of eq. (11), the wall condition of Adami, Hu & Adams (2012) and ``P_ALE = 0``
+        on the Dirichlet particles; then ``u_ALE = u* - dt / rho (G P + k)``."""
+        sim = self.sim
+        lat = sim.lattice
+        sf = sim.config.subflow
+        ps = sim.config.pressure_solver
+        near = sim.neighbours(lat.re_gradient)
+        self.subflow_iterations, self.subflow_residual = self.consistent.step(
+            self.position_start, sim.kind, unknown, *near, lat.re_gradient, lat.n0_gradient,
+            sf.normalisation == "local", sf.operators == "corrected", lat.re_gradient,
+            self.body_force, sim.density, dt, shift, compressible, self.velocity_star_ale,
+            self.pressure_ale, self.subflow_tolerance, ps.max_iterations, self.velocity_ale,
+            sf.surface_nodes == "material", node_velocity,
+        )  # fmt: skip
         if sf.surface_velocity != "free":
-            band = self.surface_band
-            if sf.surface_velocity == "particle":
-                self.velocity_ale[band] = sim.velocity[band]
-            else:
-                subflow.extrapolate_band(
-                    self.position_start,
-                    self.velocity_ale,
-                    sim.velocity,
-                    sim.kind,
-                    band,
-                    sim.start,
-                    sim.index,
-                    lat.re_laplacian,
-                )
-        if sf.reset_deviation > 0.0:
-            self.subflow_resets += subflow.reset_runaways(
-                self.velocity_ale,
-                sim.velocity,
-                sim.kind,
-                sf.reset_deviation * sim.speed_ref,
-                sf.reset_criterion == "speed",
-            )
+            self.surface_tied = subflow.surface_band(
+                self.position_start, sim.kind, self.consistent.unknown, *near, lat.re_gradient,
+                sf.surface_asymmetry, self.surface_band,
+            )  # fmt: skip
 
     def field_arrays(self):
         return ((self.pressure_ale, self.velocity_ale), (self.sim.pressure, self.sim.velocity))

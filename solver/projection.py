@@ -1,0 +1,613 @@
+"""The consistent projection of the sub-flow field (``subflow.projection: consistent``, issue 39).
+
+The paper's eq. (10) solves the Laplacian of eq. (3) for ``P_ALE`` and then applies the
+gradient of eq. (11): the two do not compose, so one projection leaves a divergence behind
+(docs/subflow.md).  Here the pressure equation is built from the gradient itself, as in the
+exact projection of the finite-volume/-difference literature (Chorin 1968; the discrete
+Helmholtz-Hodge decomposition, e.g. Almgren, Bell & Szymczak 1996, SIAM J. Sci. Comput. 17,
+358-369): with equal particle masses the divergence adjoint to the gradient ``G`` is
+``D = -G^T``, and ``P`` minimises ``|u* - dt / rho (G P + k)|`` over the fluid particles, that is
+
+    ``(G^T G + s I) P = rho / dt G^T u* - G^T k + s P^n``                                 (C1)
+
+(``s`` the compressibility shift of eq. 10, 0 for an incompressible sub-flow), after which
+``u = u* - dt / rho (G P + k)`` has ``G^T u = s dt / rho (P^n - P)``, that is ``D u = 0`` for
+``s = 0``, to the solver tolerance on any arrangement.
+
+The pieces, each one kernel below:
+
+- ``G``: the sub-flow's gradient of eq. (11) as configured (:func:`solver.operators.
+  corrected_gradient_at` with ``P_j - P_i``: the moment-matrix correction or the MPS
+  normalisation), read as a linear map of the fluid pressure unknowns, :func:`gradient_rows`;
+- the wall condition: the wall-particle pressure from the fluid's, the Neumann condition of
+  Adami, Hu & Adams (2012, J. Comput. Phys. 231, 7057-7075, eq. 27) with the kernel of eq. (2),
+  ``P_w = sum_f w_wf (P_f + rho f_wf . (r_w - r_f)) / sum_f w_wf`` over the fluid within
+  ``radius``, ``f_wf`` the body force per unit mass of the tank frame at the midpoint (the wall
+  is at rest in that frame, so the wall's acceleration is in the body force):
+  :func:`wall_extrapolation`, :func:`wall_pressure`; its known part enters as ``k``;
+- the free surface: ``P = 0`` on the sub-flow's Dirichlet particles (their column is dropped);
+- the system (C1) in the project's row format, :func:`normal_matrix`, and its right-hand side,
+  :func:`normal_rhs`; the projection, :func:`project`.
+
+The matrix ``G^T G`` couples particles up to twice the gradient radius apart (and further
+through the wall condition): it is assembled, not applied matrix-free, so that the project's
+deflated CG can build its coarse space from it.
+"""
+
+import numba
+import numpy as np
+from numba import prange
+
+from solver.kinds import DUMMY, FLUID, WALL
+from solver.operators import DIM, weight_within
+
+
+@numba.njit(parallel=True, cache=True)
+def wall_extrapolation(position, kind, start, index, radius, body_force, density, total, offset):
+    """The wall condition's weights (Adami, Hu & Adams 2012, eq. 27), per wall particle ``w``:
+    ``total[w] = sum_f w_wf`` over the fluid particles ``f`` within ``radius`` (kernel eq. 2)
+    and ``offset[w] = sum_f w_wf rho f_wf . (r_w - r_f) / total[w]``, with ``f_wf`` the mean of
+    the body force at ``w`` and at ``f`` (exact for a body force linear in position: the
+    translating and the rolling tank frame).  Zero for other particles and walls without fluid.
+    """
+    radius2 = radius * radius
+    for w in prange(position.shape[0]):
+        total[w] = 0.0
+        offset[w] = 0.0
+        if kind[w] != WALL:
+            continue
+        s = 0.0
+        b = 0.0
+        for k in range(start[w], start[w + 1]):
+            f = index[k]
+            if kind[f] != FLUID:
+                continue
+            dx = position[w, 0] - position[f, 0]
+            dy = position[w, 1] - position[f, 1]
+            r2 = dx * dx + dy * dy
+            if r2 >= radius2 or r2 <= 0.0:
+                continue
+            weight = weight_within(np.sqrt(r2), radius)
+            fx = 0.5 * (body_force[w, 0] + body_force[f, 0])
+            fy = 0.5 * (body_force[w, 1] + body_force[f, 1])
+            s += weight
+            b += weight * density * (fx * dx + fy * dy)
+        if s > 0.0:
+            total[w] = s
+            offset[w] = b / s
+
+
+@numba.njit(parallel=True, cache=True)
+def wall_pressure(position, kind, pressure, start, index, radius, total, offset):
+    """``P_w = sum_f w_wf P_f / total[w] + offset[w]`` on every wall particle with fluid within
+    ``radius`` (the wall condition, :func:`wall_extrapolation`); 0 on the other walls."""
+    radius2 = radius * radius
+    for w in prange(position.shape[0]):
+        if kind[w] != WALL:
+            continue
+        if total[w] <= 0.0:
+            pressure[w] = 0.0
+            continue
+        s = 0.0
+        for k in range(start[w], start[w + 1]):
+            f = index[k]
+            if kind[f] != FLUID:
+                continue
+            dx = position[w, 0] - position[f, 0]
+            dy = position[w, 1] - position[f, 1]
+            r2 = dx * dx + dy * dy
+            if r2 >= radius2 or r2 <= 0.0:
+                continue
+            s += weight_within(np.sqrt(r2), radius) * pressure[f]
+        pressure[w] = s / total[w] + offset[w]
+
+
+@numba.njit(parallel=True, cache=True)
+def gradient_row_bound(position, kind, start, index, re, total, radius, out):
+    """An upper bound of the entries of each fluid row of ``G`` (:func:`gradient_rows`): one for
+    the particle itself, one per fluid neighbour within ``re`` and, per wall neighbour, one per
+    fluid particle within ``radius`` of that wall.  0 for other particles."""
+    re2 = re * re
+    radius2 = radius * radius
+    for i in prange(position.shape[0]):
+        out[i] = 0
+        if kind[i] != FLUID:
+            continue
+        count = 1
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            if kind[j] == DUMMY:
+                continue
+            dx = position[j, 0] - position[i, 0]
+            dy = position[j, 1] - position[i, 1]
+            r2 = dx * dx + dy * dy
+            if r2 >= re2 or r2 <= 0.0:
+                continue
+            if kind[j] == FLUID:
+                count += 1
+            elif total[j] > 0.0:
+                for m in range(start[j], start[j + 1]):
+                    f = index[m]
+                    if kind[f] == FLUID:
+                        ex = position[f, 0] - position[j, 0]
+                        ey = position[f, 1] - position[j, 1]
+                        if ex * ex + ey * ey < radius2:
+                            count += 1
+        out[i] = count
+
+
+@numba.njit(inline="always")
+def _add(ptr0, length, col, gx, gy, c, x, y):
+    """Add ``(x, y)`` to the entry of column ``c`` in the row from ``ptr0`` (``length`` entries
+    so far); returns the new length."""
+    for m in range(ptr0, ptr0 + length):
+        if col[m] == c:
+            gx[m] += x
+            gy[m] += y
+            return length
+    col[ptr0 + length] = c
+    gx[ptr0 + length] = x
+    gy[ptr0 + length] = y
+    return length + 1
+
+
+@numba.njit(parallel=True, cache=True)
+def gradient_rows(
+    position,
+    kind,
+    unknown,
+    start,
+    index,
+    re,
+    n0,
+    local,
+    corrected,
+    total,
+    offset,
+    radius,
+    ptr,
+    length,
+    col,
+    gx,
+    gy,
+    known,
+):
+    """The gradient of eq. (11) at every fluid particle as a linear map of the pressure
+    unknowns: ``grad P_i = sum_m G_m P_col[m] + known_i`` over the row ``ptr[i] ..
+    ptr[i] + length[i]`` (``G_m = (gx[m], gy[m])``).
+
+    It is :func:`solver.operators.corrected_gradient_at` with ``P_j - P_i`` (``use_minimum``
+    false): ``grad P_i = T_i sum_j w_ij (P_j - P_i) r_ij / r_ij^2`` over the non-dummy
+    neighbours within ``re``, ``T_i = M_i^-1`` with ``corrected`` (and a well-conditioned
+    moment matrix) else ``d / N_i`` (``N_i`` is ``n0`` or, with ``local``, the weight sum).  A
+    Dirichlet particle (not ``unknown``) has ``P = 0`` and no column; a wall neighbour's
+    pressure is the wall condition's ``sum_f w_wf P_f / total + offset``
+    (:func:`wall_extrapolation`), whose ``offset`` goes into ``known``.  Rows of non-fluid
+    particles are empty; ``ptr`` holds room for :func:`gradient_row_bound` entries.
+    """
+    re2 = re * re
+    radius2 = radius * radius
+    for i in prange(position.shape[0]):
+        length[i] = 0
+        known[i, 0] = 0.0
+        known[i, 1] = 0.0
+        if kind[i] != FLUID:
+            continue
+        xi = position[i, 0]
+        yi = position[i, 1]
+        wsum = 0.0
+        mxx = 0.0
+        mxy = 0.0
+        myy = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            dx = position[j, 0] - xi
+            dy = position[j, 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 >= re2 or r2 <= 0.0 or kind[j] == DUMMY:
+                continue
+            w = weight_within(np.sqrt(r2), re)
+            f = w / r2
+            wsum += w
+            mxx += f * dx * dx
+            mxy += f * dx * dy
+            myy += f * dy * dy
+        det = mxx * myy - mxy * mxy
+        # T = [[txx, txy], [txy, tyy]]
+        if corrected and det > 1e-3 * (mxx + myy) ** 2:
+            txx = myy / det
+            txy = -mxy / det
+            tyy = mxx / det
+        else:
+            norm = wsum if local else n0
+            scale = DIM / norm if norm > 0.0 else 1.0
+            txx = scale
+            txy = 0.0
+            tyy = scale
+        p0 = ptr[i]
+        n = 0
+        self_x = 0.0
+        self_y = 0.0
+        kx = 0.0
+        ky = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            dx = position[j, 0] - xi
+            dy = position[j, 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 >= re2 or r2 <= 0.0 or kind[j] == DUMMY:
+                continue
+            f = weight_within(np.sqrt(r2), re) / r2
+            cx = f * (txx * dx + txy * dy)
+            cy = f * (txy * dx + tyy * dy)
+            self_x -= cx
+            self_y -= cy
+            if kind[j] == FLUID:
+                if unknown[j]:
+                    n = _add(p0, n, col, gx, gy, j, cx, cy)
+                continue
+            if total[j] <= 0.0:
+                continue
+            kx += cx * offset[j]
+            ky += cy * offset[j]
+            for m in range(start[j], start[j + 1]):
+                fl = index[m]
+                if kind[fl] != FLUID or not unknown[fl]:
+                    continue
+                ex = position[fl, 0] - position[j, 0]
+                ey = position[fl, 1] - position[j, 1]
+                s2 = ex * ex + ey * ey
+                if s2 >= radius2 or s2 <= 0.0:
+                    continue
+                e = weight_within(np.sqrt(s2), radius) / total[j]
+                n = _add(p0, n, col, gx, gy, fl, cx * e, cy * e)
+        if unknown[i]:
+            n = _add(p0, n, col, gx, gy, i, self_x, self_y)
+        length[i] = n
+        known[i, 0] = kx
+        known[i, 1] = ky
+
+
+@numba.njit(cache=True)
+def _root(parent, i):
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@numba.njit(cache=True)
+def pin_floating_groups(unknown, rows, ptr, length, col, gx, gy):
+    """Make one particle Dirichlet in every group of unknowns whose constant pressure no
+    gradient sees (a null mode of ``G^T G``: a group out of reach of every Dirichlet particle).
+
+    The columns of one row of ``G`` are coupled; the gradient of a constant vanishes, so a row
+    sees a Dirichlet particle (a dropped column) exactly when its entries do not sum to zero.
+    Only the rows in ``rows`` count.  Returns the number of groups pinned (the lowest index of
+    each)."""
+    n = unknown.shape[0]
+    parent = np.arange(n)
+    anchored = np.zeros(n, np.bool_)
+    for i in range(n):
+        b = ptr[i]
+        e = b + length[i]
+        if e == b or not rows[i]:
+            continue
+        sx = 0.0
+        sy = 0.0
+        size = 0.0
+        first = _root(parent, col[b])
+        for m in range(b, e):
+            sx += gx[m]
+            sy += gy[m]
+            size += abs(gx[m]) + abs(gy[m])
+            r = _root(parent, col[m])
+            if r != first:
+                low = min(r, first)
+                parent[max(r, first)] = low
+                first = low
+        if abs(sx) + abs(sy) > 1e-9 * size:
+            anchored[first] = True
+    for i in range(n):  # carry the marks to the final roots
+        if anchored[i]:
+            anchored[_root(parent, i)] = True
+    pinned = 0
+    for i in range(n):
+        if unknown[i] and _root(parent, i) == i and not anchored[i]:
+            unknown[i] = False
+            pinned += 1
+    return pinned
+
+
+@numba.njit(cache=True)
+def transpose_rows(ptr, length, col, gx, gy, t_ptr, t_row, t_x, t_y):
+    """The columns of ``G`` (:func:`gradient_rows`) as rows: column ``c`` is ``t_row, t_x, t_y``
+    over ``t_ptr[c] .. t_ptr[c + 1]`` (``t_ptr`` of length N + 1, the others at least the
+    number of entries of ``G``)."""
+    n = length.shape[0]
+    t_ptr[:] = 0
+    for i in range(n):
+        for m in range(ptr[i], ptr[i] + length[i]):
+            t_ptr[col[m] + 1] += 1
+    for c in range(n):
+        t_ptr[c + 1] += t_ptr[c]
+    fill = t_ptr[:-1].copy()
+    for i in range(n):
+        for m in range(ptr[i], ptr[i] + length[i]):
+            c = col[m]
+            q = fill[c]
+            t_row[q] = i
+            t_x[q] = gx[m]
+            t_y[q] = gy[m]
+            fill[c] = q + 1
+
+
+@numba.njit(parallel=True, cache=True)
+def normal_row_lengths(unknown, rows, ptr, length, col, t_ptr, t_row, chunks, out):
+    """Off-diagonal entries of each row of ``G^T G`` (:func:`normal_matrix`) on the unknowns:
+    the distinct columns ``l != k`` of the rows of ``G`` in ``rows`` that column ``k`` appears
+    in.  The rows are split into ``chunks`` blocks, one marker array each."""
+    n = unknown.shape[0]
+    size = (n + chunks - 1) // chunks
+    for c in prange(chunks):
+        marker = np.full(n, -1, np.int64)
+        for k in range(c * size, min(n, (c + 1) * size)):
+            out[k] = 0
+            if not unknown[k]:
+                continue
+            count = 0
+            for q in range(t_ptr[k], t_ptr[k + 1]):
+                i = t_row[q]
+                if not rows[i]:
+                    continue
+                for m in range(ptr[i], ptr[i] + length[i]):
+                    lc = col[m]
+                    if lc != k and marker[lc] != k:
+                        marker[lc] = k
+                        count += 1
+            out[k] = count
+
+
+@numba.njit(parallel=True, cache=True)
+def normal_matrix(
+    unknown, rows, ptr, length, col, gx, gy, t_ptr, t_row, t_x, t_y, shift, chunks, diag, start,
+    row_len, a_col, a_val,
+):  # fmt: skip
+    """The matrix of (C1), ``G^T G + shift I`` over the rows of ``G`` in ``rows``, in the
+    project's row format: ``diag``, and the
+    off-diagonal entries of row ``k`` in ``a_col, a_val`` from ``start[k]`` (``row_len[k]`` of
+    them, room from :func:`normal_row_lengths`); identity rows off the unknowns.  An unknown
+    that no gradient reads (a zero column: a particle without neighbours) is not determined:
+    it becomes Dirichlet (``unknown[k] = False``, an identity row); returns how many."""
+    n = unknown.shape[0]
+    size = (n + chunks - 1) // chunks
+    zero = 0
+    for c in prange(chunks):
+        marker = np.full(n, -1, np.int64)
+        slot = np.zeros(n, np.int64)
+        for k in range(c * size, min(n, (c + 1) * size)):
+            row_len[k] = 0
+            if not unknown[k]:
+                diag[k] = 1.0
+                continue
+            s0 = start[k]
+            count = 0
+            d = 0.0
+            for q in range(t_ptr[k], t_ptr[k + 1]):
+                i = t_row[q]
+                if not rows[i]:
+                    continue
+                ax = t_x[q]
+                ay = t_y[q]
+                d += ax * ax + ay * ay
+                for m in range(ptr[i], ptr[i] + length[i]):
+                    lc = col[m]
+                    if lc == k:
+                        continue
+                    v = ax * gx[m] + ay * gy[m]
+                    if marker[lc] != k:
+                        marker[lc] = k
+                        slot[lc] = s0 + count
+                        a_col[s0 + count] = lc
+                        a_val[s0 + count] = v
+                        count += 1
+                    else:
+                        a_val[slot[lc]] += v
+            if d <= 0.0:
+                diag[k] = 1.0
+                unknown[k] = False
+                zero += 1
+                continue
+            diag[k] = d + shift
+            row_len[k] = count
+    return zero
+
+
+@numba.njit(parallel=True, cache=True)
+def normal_rhs(
+    unknown, rows, t_ptr, t_row, t_x, t_y, velocity_star, known, fixed_velocity, density, dt,
+    out,
+):  # fmt: skip
+    """The right-hand side of (C1) without the history term: ``out_k = sum_i G_ik .
+    (rho / dt u*_i - k_i)`` over the rows in ``rows`` plus ``rho / dt sum_i G_ik . u_i`` over
+    the other fluid rows, whose velocity is fixed at ``fixed_velocity`` (material surface
+    nodes, :class:`ConsistentProjection`), on the unknowns; 0 elsewhere."""
+    a = density / dt
+    for k in prange(unknown.shape[0]):
+        s = 0.0
+        if unknown[k]:
+            for q in range(t_ptr[k], t_ptr[k + 1]):
+                i = t_row[q]
+                if rows[i]:
+                    s += t_x[q] * (a * velocity_star[i, 0] - known[i, 0])
+                    s += t_y[q] * (a * velocity_star[i, 1] - known[i, 1])
+                else:
+                    s += a * (t_x[q] * fixed_velocity[i, 0] + t_y[q] * fixed_velocity[i, 1])
+        out[k] = s
+
+
+@numba.njit(parallel=True, cache=True)
+def project(
+    kind, rows, ptr, length, col, gx, gy, known, pressure, velocity_star, fixed_velocity,
+    density, dt, out,
+):  # fmt: skip
+    """The projection after (C1): ``u_i = u*_i - dt / rho (sum_m G_m P_col[m] + k_i)`` on the
+    fluid particles in ``rows``, ``fixed_velocity`` on the other fluid particles; wall and dummy
+    particles keep the wall velocity (zero in the tank frame)."""
+    a = dt / density
+    for i in prange(kind.shape[0]):
+        if kind[i] != FLUID:
+            out[i, 0] = 0.0
+            out[i, 1] = 0.0
+            continue
+        if not rows[i]:
+            out[i, 0] = fixed_velocity[i, 0]
+            out[i, 1] = fixed_velocity[i, 1]
+            continue
+        sx = known[i, 0]
+        sy = known[i, 1]
+        for m in range(ptr[i], ptr[i] + length[i]):
+            p = pressure[col[m]]
+            sx += gx[m] * p
+            sy += gy[m] * p
+        out[i, 0] = velocity_star[i, 0] - a * sx
+        out[i, 1] = velocity_star[i, 1] - a * sy
+
+
+@numba.njit(parallel=True, cache=True)
+def divergence(unknown, t_ptr, t_row, t_x, t_y, velocity, out):
+    """``(G^T u)_k`` on the unknowns (``-D u``, the divergence adjoint to ``G``), 0 elsewhere:
+    what the consistent projection drives to zero."""
+    for k in prange(unknown.shape[0]):
+        s = 0.0
+        if unknown[k]:
+            for q in range(t_ptr[k], t_ptr[k + 1]):
+                i = t_row[q]
+                s += t_x[q] * velocity[i, 0] + t_y[q] * velocity[i, 1]
+        out[k] = s
+
+
+def _grown(array, size):
+    """``array`` if it holds ``size`` entries, else a zeroed one of the same dtype with room to
+    spare (a quarter more)."""
+    if array.shape[0] >= size:
+        return array
+    return np.zeros(int(size * 1.25) + 16, array.dtype)
+
+
+class ConsistentProjection:
+    """The buffers and the solver of the consistent projection (C1) for ``n`` particles.
+
+    :meth:`step` does one projection: the wall condition, ``G``, ``G^T G``, the solve with a
+    solver of :data:`solver.pressure.SOLVERS` of its own (the matrix is not the MPS one, so
+    its coarse space is built anew at each step), the wall pressure and ``u``.
+    """
+
+    def __init__(self, n, solver_name):
+        from solver.pressure import make_solver
+
+        self.total = np.zeros(n)
+        self.offset = np.zeros(n)
+        self.bound = np.zeros(n, np.int64)
+        self.ptr = np.zeros(n + 1, np.int64)
+        self.length = np.zeros(n, np.int64)
+        self.col = np.zeros(0, np.int64)
+        self.gx = np.zeros(0)
+        self.gy = np.zeros(0)
+        self.known = np.zeros((n, 2))
+        self.t_ptr = np.zeros(n + 1, np.int64)
+        self.t_row = np.zeros(0, np.int64)
+        self.t_x = np.zeros(0)
+        self.t_y = np.zeros(0)
+        self.row_len = np.zeros(n, np.int64)
+        self.start = np.zeros(n + 1, np.int64)
+        self.a_col = np.zeros(0, np.int32)
+        self.a_val = np.zeros(0)
+        self.diag = np.zeros(n)
+        self.rhs = np.zeros(n)
+        self.unknown = np.zeros(n, np.bool_)
+        self.solver = make_solver(solver_name, n)
+        self.chunks = max(1, numba.get_num_threads())
+        self.unread = 0  # unknowns no gradient reads at the last step (made Dirichlet)
+        self.pinned = 0  # groups pinned at the last step (pin_floating_groups)
+
+    def step(
+        self, position, kind, unknown, start, index, re, n0, local, corrected, radius,
+        body_force, density, dt, shift, history, velocity_star, pressure, tolerance,
+        max_iterations, out, material_surface=False, node_velocity=None,
+    ):  # fmt: skip
+        """One consistent projection of ``velocity_star`` into ``out`` on the arrangement
+        ``position`` with the near list ``start, index`` (radius at least ``re`` and
+        ``radius``): ``P`` solves (C1) with the Dirichlet particles of ``unknown`` at 0 and the
+        compressibility ``shift`` (with ``history``, ``+ shift P^n`` from ``pressure``, which is
+        also the warm start); ``pressure`` gets ``P`` on the fluid and the wall condition's
+        pressure on the walls.  ``material_surface``: the fluid Dirichlet particles are
+        material, their velocity is ``node_velocity`` and enters the divergence constraint
+        (``G^T u = 0`` over all fluid rows, the projection over the unknowns' rows only);
+        otherwise ``P`` minimises ``|u|`` over every fluid row.  Returns ``(iterations,
+        relative residual)``."""
+        wall_extrapolation(
+            position, kind, start, index, radius, body_force, density, self.total, self.offset
+        )
+        gradient_row_bound(position, kind, start, index, re, self.total, radius, self.bound)
+        self.ptr[0] = 0
+        np.cumsum(self.bound, out=self.ptr[1:])
+        entries = int(self.ptr[-1])
+        self.col = _grown(self.col, entries)
+        self.gx = _grown(self.gx, entries)
+        self.gy = _grown(self.gy, entries)
+        known = self.known
+        # the fluid's unknowns only: the wall pressure is the wall condition's
+        np.logical_and(unknown, kind == FLUID, out=self.unknown)
+        rows = self.unknown if material_surface else kind == FLUID
+        fixed = node_velocity if material_surface else velocity_star
+        gradient_rows(
+            position, kind, self.unknown, start, index, re, n0, local, corrected, self.total,
+            self.offset, radius, self.ptr, self.length, self.col, self.gx, self.gy, known,
+        )  # fmt: skip
+        self.pinned = pin_floating_groups(
+            self.unknown, rows, self.ptr, self.length, self.col, self.gx, self.gy
+        )
+        if self.pinned:  # the pinned particles' columns go
+            gradient_rows(
+                position, kind, self.unknown, start, index, re, n0, local, corrected,
+                self.total, self.offset, radius, self.ptr, self.length, self.col, self.gx,
+                self.gy, known,
+            )  # fmt: skip
+        self.t_row = _grown(self.t_row, entries)
+        self.t_x = _grown(self.t_x, entries)
+        self.t_y = _grown(self.t_y, entries)
+        transpose_rows(
+            self.ptr, self.length, self.col, self.gx, self.gy, self.t_ptr, self.t_row, self.t_x,
+            self.t_y,
+        )  # fmt: skip
+        normal_row_lengths(
+            self.unknown, rows, self.ptr, self.length, self.col, self.t_ptr, self.t_row,
+            self.chunks, self.row_len,
+        )  # fmt: skip
+        # room for the deflated CG's A Z entries after each row's own (at most one per entry
+        # and one more: solver.pressure.linsolve.deflated_cg)
+        self.start[0] = 0
+        np.cumsum(2 * self.row_len + 1, out=self.start[1:])
+        self.a_col = _grown(self.a_col, int(self.start[-1]))
+        self.a_val = _grown(self.a_val, int(self.start[-1]))
+        self.unread = normal_matrix(
+            self.unknown, rows, self.ptr, self.length, self.col, self.gx, self.gy, self.t_ptr,
+            self.t_row, self.t_x, self.t_y, shift, self.chunks, self.diag, self.start,
+            self.row_len, self.a_col, self.a_val,
+        )  # fmt: skip
+        normal_rhs(
+            self.unknown, rows, self.t_ptr, self.t_row, self.t_x, self.t_y, velocity_star,
+            known, fixed, density, dt, self.rhs,
+        )  # fmt: skip
+        if history:
+            self.rhs[self.unknown] += shift * pressure[self.unknown]
+        pressure[~self.unknown] = 0.0
+        self.solver.setup(self.diag, self.start, self.row_len, self.a_col, self.a_val, self.unknown)
+        result = self.solver.solve(self.rhs, pressure, tolerance, max_iterations)
+        project(
+            kind, rows, self.ptr, self.length, self.col, self.gx, self.gy, known, pressure,
+            velocity_star, fixed, density, dt, out,
+        )  # fmt: skip
+        wall_pressure(position, kind, pressure, start, index, radius, self.total, self.offset)
+        return result
