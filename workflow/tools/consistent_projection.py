@@ -2,6 +2,8 @@
 groundwork for issue 39 (docs/subflow.md, "A consistent projection on the resting lattice").
 
     python workflow/tools/consistent_projection.py [l0 ...] [--after T]   # default 0.02 0.01 (m)
+    python workflow/tools/consistent_projection.py --adjoint [l0 ...] [--after T]  # T 0.5 s
+    python workflow/tools/consistent_projection.py --flow SCENE [l0 ...] [--after T]  # 0.08 s
 
 ``--after T``: on the arrangement the still-water column has after T seconds of the sub-flow
 method (the MPS particles jitter), instead of the resting lattice.
@@ -29,11 +31,19 @@ sets of pressure unknowns:
 - ``ghost surface``: the wall condition, every fluid particle an unknown, and ``P = 0`` on a
   ghost node half a spacing outside each Dirichlet particle (:func:`report_ghost_surface`);
 
-the wall nodes that no fluid gradient reads (their pressure is free), the smallest singular
-values of ``G`` over the other unknowns (the null space of ``L``) and where their modes live,
-``max |u| / (g dt)`` after the projection (and, with the wall condition, how many particles
-keep more than 1e-6 and 1e-2 g dt), and the pressure against ``rho g (h - y)`` (``h`` the mean
-height of the fluid's Dirichlet particles).
+``--adjoint``: the solver's sparse consistent projection (:mod:`solver.projection`) on the
+still-water column after T seconds (0.5 s unless given), and how good a divergence its
+``D = -G^T`` is (:func:`report_adjoint`): ``D`` of a uniform flow (0 exactly for a consistent
+divergence) and of ``u = (x, 0)`` (1 exactly) over the interior unknowns, against the sub-flow's
+corrected divergence of eq. (9) on the same arrangement.  ``--flow SCENE``: the particles' own
+velocity after T seconds (0.08 s unless given) of that scene, seen by both divergences, and
+how much one consistent projection changes it (:func:`report_particle_flow`).
+
+Otherwise it prints the wall nodes that no fluid gradient reads (their pressure is free), the
+smallest singular values of ``G`` over the other unknowns (the null space of ``L``) and where
+their modes live, ``max |u| / (g dt)`` after the projection (and, with the wall condition, how
+many particles keep more than 1e-6 and 1e-2 g dt), and the pressure against ``rho g (h - y)``
+(``h`` the mean height of the fluid's Dirichlet particles).
 """
 
 import sys
@@ -44,6 +54,7 @@ from solver.kinds import DUMMY, FLUID, WALL
 from solver.operators import NON_DUMMY, corrected_gradient_at
 from solver.scene import load_scene
 from solver.simulation import Simulation
+from solver.subflow import asymmetry
 
 DT = 1e-3  # s: the projection's dt (the result is independent of it)
 
@@ -248,6 +259,103 @@ def report_ghost_surface(sim, fluid, radius):
     print("    (h the ghosts' mean height)")
 
 
+def report_adjoint(l0, after):
+    """Print how far ``D = -G^T`` of the consistent projection is from a divergence on the
+    still-water column's arrangement after ``after`` seconds at spacing ``l0``."""
+    from solver import projection
+    from solver.operators import divergence_at
+
+    scene = load_scene(
+        "hydrostatic",
+        [f"resolution.l0={l0}", "method=subflow", f"time.end={after}",
+         f"time.output_interval={after}", "snapshots=[]", "subflow.projection=consistent",
+         "subflow.convection_scheme=upwind", "subflow.sound_speed=0",
+         "subflow.surface_velocity=free", "subflow.reset_deviation=1e6"],
+    )  # fmt: skip
+    sim = Simulation(scene)
+    sim.run()
+    method, lat = sim.method, sim.lattice
+    solve = method.consistent
+    position = method.position_start  # the arrangement of the last projection
+    kind = sim.kind
+    start, index = sim.neighbours(lat.re_gradient)
+    x, y = position.T
+    depth = position[kind == FLUID, 1].max() - y
+    tank = sim.config.tank.length
+    margin = 3.0 * l0
+    inner = solve.unknown & (x > margin) & (x < tank - margin) & (y > margin) & (depth > margin)
+    fluid = kind == FLUID
+    fields = {"uniform (1, 0) m/s": (np.where(fluid, 1.0, 0.0), 0.0),
+              "linear (x, 0) 1/s": (np.where(fluid, x, 0.0), 1.0)}  # fmt: skip
+    asym = np.array([asymmetry(position, kind, start, index, lat.re_gradient, i)
+                     for i in np.flatnonzero(inner)])  # fmt: skip
+    print(f"l0 = {l0} m after {after} s: {inner.sum()} interior unknowns, neighbourhood "
+          f"asymmetry {asym.mean():.3f} (0 on the lattice)")  # fmt: skip
+    for label, (ux, exact) in fields.items():
+        velocity = np.column_stack([ux, np.zeros_like(ux)])
+        adjoint = np.zeros(kind.size)
+        projection.divergence(
+            solve.unknown, solve.t_ptr, solve.t_row, solve.t_x, solve.t_y, velocity, adjoint
+        )
+        d_adjoint = -adjoint[inner]
+        d_mps = np.array([divergence_at(
+            i, position, velocity, kind, NON_DUMMY, start, index, lat.re_gradient,
+            lat.re_gradient**2, lat.n0_gradient, True, True)
+            for i in np.flatnonzero(inner)])  # fmt: skip
+        error = np.sqrt(np.mean((d_adjoint - exact) ** 2))
+        reference = np.sqrt(np.mean((d_mps - exact) ** 2))
+        print(
+            f"  {label}: exact {exact:g}; -G^T mean {d_adjoint.mean():.3g}, rms error "
+            f"{error:.3g} 1/s; eq. (9) corrected rms error {reference:.2g}"
+        )
+
+
+def report_particle_flow(name, l0, after):
+    """The particles' own velocity ``u`` of scene ``name`` after ``after`` seconds at spacing
+    ``l0`` (the MPS flow, nearly incompressible), seen by the two divergences: the rms over the
+    fluid unknowns of ``-G^T u`` and of the corrected eq. (9), and how much one consistent
+    projection changes ``u`` (rms of the change over rms of ``u``)."""
+    from solver import projection
+    from solver.operators import divergence_at
+
+    scene = load_scene(
+        name,
+        [f"resolution.l0={l0}", "method=subflow", f"time.end={after}",
+         f"time.output_interval={after}", "snapshots=[]", "subflow.projection=consistent",
+         "subflow.convection_scheme=upwind", "subflow.sound_speed=0",
+         "subflow.surface_velocity=free", "subflow.reset_deviation=1e6"],
+    )  # fmt: skip
+    sim = Simulation(scene)
+    sim.run()
+    method, lat = sim.method, sim.lattice
+    solve = method.consistent
+    position, kind, velocity = method.position_start, sim.kind, sim.velocity.copy()
+    start, index = sim.neighbours(lat.re_gradient)
+    unknowns = np.flatnonzero(solve.unknown)
+    adjoint = np.zeros(kind.size)
+    args = (solve.unknown, solve.t_ptr, solve.t_row, solve.t_x, solve.t_y)
+    projection.divergence(*args, velocity, adjoint)
+    corrected = np.array([divergence_at(
+        i, position, velocity, kind, NON_DUMMY, start, index, lat.re_gradient,
+        lat.re_gradient**2, lat.n0_gradient, True, True) for i in unknowns])  # fmt: skip
+    fluid = kind == FLUID
+    projected = np.zeros_like(velocity)
+    fresh = projection.ConsistentProjection(kind.size, sim.config.pressure_solver.method)
+    fresh.step(
+        position, kind, solve.unknown, start, index, lat.re_gradient, lat.n0_gradient, True, True,
+        lat.re_gradient, method.body_force, sim.density, 1e-4, 0.0, False, velocity,
+        np.zeros(kind.size), 1e-10, 5000, projected,
+    )  # fmt: skip
+    change = np.sqrt(np.mean(np.sum((projected - velocity)[fluid] ** 2, axis=1)))
+    size = np.sqrt(np.mean(np.sum(velocity[fluid] ** 2, axis=1)))
+    print(
+        f"{name}, l0 = {l0} m, t = {after} s: rms |u| {size:.3g} m/s; rms divergence over "
+        f"{unknowns.size} unknowns: -G^T u {np.sqrt(np.mean(adjoint[unknowns] ** 2)):.3g} 1/s, "
+        f"eq. (9) corrected {np.sqrt(np.mean(corrected**2)):.3g} 1/s; one consistent "
+        f"projection changes u by {change / size:.3f} of its rms"
+    )
+
+
 def main(spacings, after=0.0):
     end = after if after > 0.0 else 0.0001
     for l0 in spacings:
@@ -272,9 +380,25 @@ def main(spacings, after=0.0):
 
 if __name__ == "__main__":
     args = sys.argv[1:]
+    adjoint = "--adjoint" in args
+    if adjoint:
+        args.remove("--adjoint")
+    flow = None
+    if "--flow" in args:  # --flow SCENE: the particles' own velocity field of that scene
+        k = args.index("--flow")
+        flow = args[k + 1]
+        del args[k : k + 2]
     after = 0.0
     if "--after" in args:  # the arrangement after this many seconds of the MPS step
         k = args.index("--after")
         after = float(args[k + 1])
         del args[k : k + 2]
-    main([float(a) for a in args] or [0.02, 0.01], after)
+    spacings = [float(a) for a in args] or [0.02, 0.01]
+    if flow:
+        for l0 in spacings:
+            report_particle_flow(flow, l0, after or 0.08)
+    elif adjoint:
+        for l0 in spacings:
+            report_adjoint(l0, after or 0.5)
+    else:
+        main(spacings, after)
