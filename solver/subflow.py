@@ -13,7 +13,8 @@ clear-cut; the measurements behind them: docs/subflow.md):
   (``subflow.node_velocity``).
 - Free surface: the Dirichlet particles of eq. (6) without the holes of the jittering interior
   (``subflow.surface_set: open``, :func:`surface_set`).
-- Operators: convection by eq. (1) over the fluid neighbours with the local weight sum;
+- Operators: convection by eq. (1) over the fluid neighbours with the local weight sum (or
+  upwind and limited, ``subflow.convection_scheme``);
   viscosity by eq. (3) with the walls at rest; divergence eq. (9) and the gradient of eq. (11)
   over fluid and walls with ``P_j - P_i``, with the moment-matrix correction that makes them
   exact for linear fields (``subflow.operators: corrected``; the sums are those of
@@ -23,6 +24,9 @@ clear-cut; the measurements behind them: docs/subflow.md):
   the first step from t = 0 is incompressible.
 - Poisson solve: the neighbour list, matrix buffers, solver work space and deflation aggregates
   of the MPS step are reused, at a looser tolerance (``subflow.tolerance``).
+- Or, instead of eqs. (9)-(10), the consistent projection ``(G^T G) P = rho / dt G^T u*`` with
+  the gradient of eq. (11) and a wall pressure from the fluid's (``subflow.projection:
+  consistent``, :mod:`solver.projection`; issue 39, not the default: docs/subflow.md).
 - Free-surface band: ``u_ALE`` on the band is the weighted mean over the neighbours inside the
   fluid (``subflow.surface_velocity: extrapolate``, :func:`extrapolate_band`).
 - Synchronisation: ``u_ALE = u`` at t = 0; optionally re-synchronised every

@@ -224,3 +224,38 @@ def test_consistent_projection_refuses_a_nonlinear_gradient(key):
     with pytest.raises(ConfigError, match=f"subflow.{key}.*projection: consistent"):
         load_scene("hydrostatic", ["method=subflow", "subflow.projection=consistent",
                                    f"subflow.{key}=true"])  # fmt: skip
+
+
+@pytest.mark.slow
+def test_still_water_four_seconds_without_our_additions():
+    """Issue 39 requirement 1 over 4 s at H/40 (about 95 s on one core): with the consistent
+    projection, upwind convection and none of our additions (no sound speed, no resets, no
+    band extrapolation), P_ALE averaged over [1, 4] s is within 0.5 % of rho g (h - y) (h fitted
+    to the probes: measured within 0.12 %), and its temporal std is at most 1/10 of the MPS
+    pressure's (measured 0.037-0.070)."""
+    import solver
+
+    ds = solver.run(
+        load_scene(
+            "hydrostatic",
+            [
+                "method=subflow",
+                "time.end=4.0",
+                "subflow.projection=consistent",
+                "subflow.convection_scheme=upwind",
+                "subflow.sound_speed=0",
+                "subflow.reset_deviation=1e6",
+                "subflow.surface_velocity=free",
+            ],
+        )  # fmt: skip
+    )
+    assert float(ds.time[-1]) == pytest.approx(4.0)
+    settled = slice(1.0, 4.0)
+    p_ale = ds.pressure.sel(time=settled)
+    p_mps = ds.pressure_mps.sel(time=settled)
+    y = ds.probe_y.values
+    mean = p_ale.mean("time").values
+    h = np.mean(y + mean / (RHO * G))
+    assert np.all(np.abs(mean - RHO * G * (h - y)) <= 0.005 * RHO * G * (h - y))
+    assert abs(h - 0.3) < 0.03  # the surface that is there (the column expands 2-3 %)
+    assert np.all(p_ale.std("time").values <= 0.1 * p_mps.std("time").values)
