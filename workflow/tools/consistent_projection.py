@@ -259,14 +259,11 @@ def report_ghost_surface(sim, fluid, radius):
     print("    (h the ghosts' mean height)")
 
 
-def report_adjoint(l0, after):
-    """Print how far ``D = -G^T`` of the consistent projection is from a divergence on the
-    still-water column's arrangement after ``after`` seconds at spacing ``l0``."""
-    from solver import projection
-    from solver.operators import divergence_at
-
+def _consistent_run(name, l0, after):
+    """Scene ``name`` at spacing ``l0`` run for ``after`` seconds with the consistent
+    projection, upwind convection and none of our additions (issue 39's requirement 2)."""
     scene = load_scene(
-        "hydrostatic",
+        name,
         [f"resolution.l0={l0}", "method=subflow", f"time.end={after}",
          f"time.output_interval={after}", "snapshots=[]", "subflow.projection=consistent",
          "subflow.convection_scheme=upwind", "subflow.sound_speed=0",
@@ -274,6 +271,16 @@ def report_adjoint(l0, after):
     )  # fmt: skip
     sim = Simulation(scene)
     sim.run()
+    return sim
+
+
+def report_adjoint(l0, after):
+    """Print how far ``D = -G^T`` of the consistent projection is from a divergence on the
+    still-water column's arrangement after ``after`` seconds at spacing ``l0``."""
+    from solver import projection
+    from solver.operators import divergence_at
+
+    sim = _consistent_run("hydrostatic", l0, after)
     method, lat = sim.method, sim.lattice
     solve = method.consistent
     position = method.position_start  # the arrangement of the last projection
@@ -318,15 +325,7 @@ def report_particle_flow(name, l0, after):
     from solver import projection
     from solver.operators import divergence_at
 
-    scene = load_scene(
-        name,
-        [f"resolution.l0={l0}", "method=subflow", f"time.end={after}",
-         f"time.output_interval={after}", "snapshots=[]", "subflow.projection=consistent",
-         "subflow.convection_scheme=upwind", "subflow.sound_speed=0",
-         "subflow.surface_velocity=free", "subflow.reset_deviation=1e6"],
-    )  # fmt: skip
-    sim = Simulation(scene)
-    sim.run()
+    sim = _consistent_run(name, l0, after)
     method, lat = sim.method, sim.lattice
     solve = method.consistent
     position, kind, velocity = method.position_start, sim.kind, sim.velocity.copy()
