@@ -10,6 +10,7 @@ from solver import projection
 from solver.kinds import FLUID, WALL
 from solver.neighbours import neighbour_list
 from solver.operators import NON_DUMMY, corrected_gradient_at
+from solver.pressure import SOLVERS
 from solver.scene import ConfigError, load_scene
 from solver.simulation import Simulation
 
@@ -117,13 +118,13 @@ def test_gradient_rows_are_the_subflow_gradient_with_the_wall_condition():
         assert np.allclose(got, expected, rtol=1e-10, atol=1e-8 * np.abs(expected).max())
 
 
-def _projection(material=False, jitter=0.15, tolerance=1e-12):
+def _projection(material=False, jitter=0.15, tolerance=1e-12, solver_name="deflated_cg"):
     position, kind, start, index, unknown = _box(jitter=jitter)
     n = len(position)
     rng = np.random.default_rng(11)
     velocity_star = np.where((kind == FLUID)[:, None], rng.normal(0, 0.1, (n, 2)), 0.0)
     node_velocity = np.where((kind == FLUID)[:, None], rng.normal(0, 0.1, (n, 2)), 0.0)
-    solver = projection.ConsistentProjection(n, "deflated_cg")
+    solver = projection.ConsistentProjection(n, solver_name)
     pressure = np.zeros(n)
     out = np.zeros((n, 2))
     dt = 1e-3
@@ -152,6 +153,20 @@ def test_one_projection_leaves_no_divergence_on_a_disordered_arrangement(materia
     assert residual < 1e-12
     assert np.abs(before).max() > 1.0
     assert np.abs(after).max() < 1e-9 * np.abs(before).max()
+
+
+@pytest.mark.parametrize("name", sorted(SOLVERS))
+def test_every_pressure_solver_solves_the_consistent_system(name):
+    """The matrix of (C1) is not an M-matrix (positive off-diagonal entries); each solver of
+    the registry still solves it: ``G^T u = 0`` to 1e-8 of the divergence before."""
+    solver, _, kind, _, velocity_star, _, _, out, _ = _projection(tolerance=1e-11, solver_name=name)
+    n = kind.size
+    before, after = np.zeros(n), np.zeros(n)
+    args = (solver.unknown, solver.t_ptr, solver.t_row, solver.t_x, solver.t_y)
+    projection.divergence(*args, velocity_star, before)
+    projection.divergence(*args, out, after)
+    assert np.any(solver.a_val > 0.0)
+    assert np.abs(after).max() < 1e-8 * np.abs(before).max()
 
 
 def test_normal_matrix_is_the_dense_product():
