@@ -17,7 +17,8 @@ with it (``workflow/rules/common.smk``).
   l0 = 2 mm (14,658 particles): 1.59 kB per particle for ``original``, 1.67 kB for ``subflow``
   (the two pressure solves share one matrix and one solver); the guard uses 2 kB and 2.5 kB
   (each method's ``bytes_per_particle``, :mod:`solver.methods`), scaled by the neighbour-list
-  size for other radii;
+  size for other radii; the sub-flow's consistent projection adds its own rows
+  (:data:`solver.projection.BYTES_PER_PARTICLE`);
 - the recorder: output samples x (probes + gauges + diagnostics) and the snapshots
   (fluid particles x 6 fields), 8 bytes each;
 - work: particles x steps, weighted by the method's relative cost per particle-step
@@ -116,6 +117,10 @@ def estimate_bytes(scene):
     per_particle = (
         method_class(scene["method"]).bytes_per_particle * (math.pi * reach**2) / DEFAULT_CANDIDATES
     )
+    if scene["method"] == "subflow" and scene["subflow"]["projection"] == "consistent":
+        from solver.projection import BYTES_PER_PARTICLE
+
+        per_particle += BYTES_PER_PARTICLE
     t = scene["time"]
     samples = math.floor(t["end"] / t["output_interval"] + 1e-9) + 1
     series = samples * (len(scene["probes"]) * 2 + len(scene["gauges"]) + 12) * 8

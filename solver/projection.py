@@ -487,6 +487,12 @@ def divergence(unknown, t_ptr, t_row, t_x, t_y, velocity, out):
         out[k] = s
 
 
+#: memory of :class:`ConsistentProjection` per particle (bytes), on top of the method's own:
+#: measured as the bytes of its arrays and its solver's after 0.01 s of the 4 mm dam break
+#: (4,660 particles), 2,573 bytes per particle, rounded up (solver.cost)
+BYTES_PER_PARTICLE = 2600
+
+
 def _grown(array, size):
     """``array`` if it holds ``size`` entries, else a zeroed one of the same dtype with room to
     spare (a quarter more)."""

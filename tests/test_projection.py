@@ -274,3 +274,14 @@ def test_still_water_four_seconds_without_our_additions():
     assert np.all(np.abs(mean - RHO * G * (h - y)) <= 0.005 * RHO * G * (h - y))
     assert abs(h - 0.3) < 0.03  # the surface that is there (the column expands 2-3 %)
     assert np.all(p_ale.std("time").values <= 0.1 * p_mps.std("time").values)
+
+
+def test_memory_estimate_counts_the_consistent_rows():
+    """solver.cost adds the consistent projection's rows to the sub-flow's memory per particle."""
+    from solver.cost import estimate_bytes, particle_count
+
+    approximate = load_scene("dambreak", ["method=subflow"])
+    consistent = load_scene("dambreak", ["method=subflow", "subflow.projection=consistent"])
+    particles, _ = particle_count(consistent)
+    extra = estimate_bytes(consistent) - estimate_bytes(approximate)
+    assert extra == pytest.approx(particles * projection.BYTES_PER_PARTICLE)
