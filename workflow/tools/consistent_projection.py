@@ -259,7 +259,7 @@ def report_ghost_surface(sim, fluid, radius):
     print("    (h the ghosts' mean height)")
 
 
-def _consistent_run(name, l0, after):
+def consistent_run(name, l0, after):
     """Scene ``name`` at spacing ``l0`` run for ``after`` seconds with the consistent
     projection, upwind convection and none of our additions (issue 39's requirement 2)."""
     scene = load_scene(
@@ -280,7 +280,7 @@ def report_adjoint(l0, after):
     from solver import projection
     from solver.operators import divergence_at
 
-    sim = _consistent_run("hydrostatic", l0, after)
+    sim = consistent_run("hydrostatic", l0, after)
     method, lat = sim.method, sim.lattice
     solve = method.consistent
     position = method.position_start  # the arrangement of the last projection
@@ -325,7 +325,7 @@ def report_particle_flow(name, l0, after):
     from solver import projection
     from solver.operators import divergence_at
 
-    sim = _consistent_run(name, l0, after)
+    sim = consistent_run(name, l0, after)
     method, lat = sim.method, sim.lattice
     solve = method.consistent
     position, kind, velocity = method.position_start, sim.kind, sim.velocity.copy()
