@@ -118,9 +118,13 @@ def estimate_bytes(scene):
         method_class(scene["method"]).bytes_per_particle * (math.pi * reach**2) / DEFAULT_CANDIDATES
     )
     if scene["method"] == "subflow" and scene["subflow"]["projection"] == "consistent":
-        from solver.projection import BYTES_PER_PARTICLE
+        from solver import projection
 
-        per_particle += BYTES_PER_PARTICLE
+        conservative = scene["subflow"]["projection_gradient"] == "conservative"
+        per_particle += (
+            projection.CONSERVATIVE_BYTES_PER_PARTICLE if conservative
+            else projection.BYTES_PER_PARTICLE
+        )  # fmt: skip
     t = scene["time"]
     samples = math.floor(t["end"] / t["output_interval"] + 1e-9) + 1
     series = samples * (len(scene["probes"]) * 2 + len(scene["gauges"]) + 12) * 8

@@ -152,45 +152,23 @@ def _add(ptr0, length, col, gx, gy, c, x, y):
 
 
 @numba.njit(parallel=True, cache=True)
-def gradient_rows(
-    position,
-    kind,
-    unknown,
-    start,
-    index,
-    re,
-    n0,
-    local,
-    corrected,
-    total,
-    offset,
-    radius,
-    ptr,
-    length,
-    col,
-    gx,
-    gy,
-    known,
-):
-    """The gradient of eq. (11) at every fluid particle as a linear map of the pressure
-    unknowns: ``grad P_i = sum_m G_m P_col[m] + known_i`` over the row ``ptr[i] ..
-    ptr[i] + length[i]`` (``G_m = (gx[m], gy[m])``).
+def raw_gradient_rows(
+    position, kind, start, index, re, n0, local, corrected, raw_ptr, raw_len, raw_col, raw_x,
+    raw_y,
+):  # fmt: skip
+    """The gradient of eq. (11) at every fluid particle over its non-dummy neighbours, before
+    the wall condition and the surface: ``grad P_i = sum_m c_m P_raw_col[m]`` over the row
+    ``raw_ptr[i] .. raw_ptr[i] + raw_len[i]``, the neighbours in list order and the particle
+    itself last (``c = (raw_x, raw_y)``).
 
     It is :func:`solver.operators.corrected_gradient_at` with ``P_j - P_i`` (``use_minimum``
-    false): ``grad P_i = T_i sum_j w_ij (P_j - P_i) r_ij / r_ij^2`` over the non-dummy
-    neighbours within ``re``, ``T_i = M_i^-1`` with ``corrected`` (and a well-conditioned
-    moment matrix) else ``d / N_i`` (``N_i`` is ``n0`` or, with ``local``, the weight sum).  A
-    Dirichlet particle (not ``unknown``) has ``P = 0`` and no column; a wall neighbour's
-    pressure is the wall condition's ``sum_f w_wf P_f / total + offset``
-    (:func:`wall_extrapolation`), whose ``offset`` goes into ``known``.  Rows of non-fluid
-    particles are empty; ``ptr`` holds room for :func:`gradient_row_bound` entries.
+    false): ``c_ij = T_i w_ij r_ij / r_ij^2`` and ``c_ii = -sum_j c_ij``, ``T_i = M_i^-1`` with
+    ``corrected`` (and a well-conditioned moment matrix) else ``d / N_i`` (``N_i`` is ``n0`` or,
+    with ``local``, the weight sum).  ``raw_ptr`` holds room for the near list's row plus one.
     """
     re2 = re * re
-    radius2 = radius * radius
     for i in prange(position.shape[0]):
-        length[i] = 0
-        known[i, 0] = 0.0
-        known[i, 1] = 0.0
+        raw_len[i] = 0
         if kind[i] != FLUID:
             continue
         xi = position[i, 0]
@@ -224,12 +202,10 @@ def gradient_rows(
             txx = scale
             txy = 0.0
             tyy = scale
-        p0 = ptr[i]
+        p0 = raw_ptr[i]
         n = 0
         self_x = 0.0
         self_y = 0.0
-        kx = 0.0
-        ky = 0.0
         for k in range(start[i], start[i + 1]):
             j = index[k]
             dx = position[j, 0] - xi
@@ -242,6 +218,43 @@ def gradient_rows(
             cy = f * (txy * dx + tyy * dy)
             self_x -= cx
             self_y -= cy
+            raw_col[p0 + n] = j
+            raw_x[p0 + n] = cx
+            raw_y[p0 + n] = cy
+            n += 1
+        raw_col[p0 + n] = i
+        raw_x[p0 + n] = self_x
+        raw_y[p0 + n] = self_y
+        raw_len[i] = n + 1
+
+
+@numba.njit(parallel=True, cache=True)
+def fold_rows(
+    position, kind, unknown, start, index, total, offset, radius, raw_ptr, raw_len, raw_col,
+    raw_x, raw_y, ptr, length, col, gx, gy, known,
+):  # fmt: skip
+    """The gradient as a linear map of the pressure unknowns, ``grad P_i = sum_m G_m
+    P_col[m] + known_i`` over the row ``ptr[i] .. ptr[i] + length[i]``, from the raw rows of
+    :func:`raw_gradient_rows`: a Dirichlet particle (not ``unknown``) has ``P = 0`` and no
+    column; a wall neighbour's pressure is the wall condition's ``sum_f w_wf P_f / total +
+    offset`` (:func:`wall_extrapolation`), whose ``offset`` goes into ``known``.  Rows of
+    non-fluid particles are empty; ``ptr`` holds room for :func:`gradient_row_bound`
+    entries."""
+    radius2 = radius * radius
+    for i in prange(position.shape[0]):
+        length[i] = 0
+        known[i, 0] = 0.0
+        known[i, 1] = 0.0
+        if kind[i] != FLUID:
+            continue
+        p0 = ptr[i]
+        n = 0
+        kx = 0.0
+        ky = 0.0
+        for q in range(raw_ptr[i], raw_ptr[i] + raw_len[i]):
+            j = raw_col[q]
+            cx = raw_x[q]
+            cy = raw_y[q]
             if kind[j] == FLUID:
                 if unknown[j]:
                     n = _add(p0, n, col, gx, gy, j, cx, cy)
@@ -261,11 +274,40 @@ def gradient_rows(
                     continue
                 e = weight_within(np.sqrt(s2), radius) / total[j]
                 n = _add(p0, n, col, gx, gy, fl, cx * e, cy * e)
-        if unknown[i]:
-            n = _add(p0, n, col, gx, gy, i, self_x, self_y)
         length[i] = n
         known[i, 0] = kx
         known[i, 1] = ky
+
+
+def raw_row_room(start, raw_ptr):
+    """``raw_ptr`` for :func:`raw_gradient_rows`: each row the near list's candidates plus one
+    (the particle itself); returns the number of entries."""
+    raw_ptr[0] = 0
+    np.cumsum(np.diff(start) + 1, out=raw_ptr[1:])
+    return int(raw_ptr[-1])
+
+
+def gradient_rows(
+    position, kind, unknown, start, index, re, n0, local, corrected, total, offset, radius, ptr,
+    length, col, gx, gy, known,
+):  # fmt: skip
+    """:func:`raw_gradient_rows` folded by :func:`fold_rows` in one call (scratch arrays of its
+    own): the gradient of eq. (11) at every fluid particle as a linear map of the pressure
+    unknowns, with the wall condition and ``P = 0`` on the Dirichlet particles."""
+    n = position.shape[0]
+    raw_ptr = np.zeros(n + 1, np.int64)
+    entries = raw_row_room(start, raw_ptr)
+    raw_len = np.zeros(n, np.int64)
+    raw_col = np.zeros(entries, np.int64)
+    raw_x, raw_y = np.zeros(entries), np.zeros(entries)
+    raw_gradient_rows(
+        position, kind, start, index, re, n0, local, corrected, raw_ptr, raw_len, raw_col,
+        raw_x, raw_y,
+    )  # fmt: skip
+    fold_rows(
+        position, kind, unknown, start, index, total, offset, radius, raw_ptr, raw_len, raw_col,
+        raw_x, raw_y, ptr, length, col, gx, gy, known,
+    )  # fmt: skip
 
 
 @numba.njit(cache=True)
@@ -320,10 +362,11 @@ def pin_floating_groups(unknown, rows, ptr, length, col, gx, gy):
 
 
 @numba.njit(cache=True)
-def transpose_rows(ptr, length, col, gx, gy, t_ptr, t_row, t_x, t_y):
-    """The columns of ``G`` (:func:`gradient_rows`) as rows: column ``c`` is ``t_row, t_x, t_y``
-    over ``t_ptr[c] .. t_ptr[c + 1]`` (``t_ptr`` of length N + 1, the others at least the
-    number of entries of ``G``)."""
+def transpose_index(ptr, length, col, t_ptr, t_row, t_entry):
+    """The columns of a row matrix (``ptr, length, col``) as rows: column ``c`` holds the rows
+    ``t_row`` and their entries' indices ``t_entry`` over ``t_ptr[c] .. t_ptr[c + 1]``, the
+    rows in increasing order (``t_ptr`` of length N + 1, the others at least the number of
+    entries)."""
     n = length.shape[0]
     t_ptr[:] = 0
     for i in range(n):
@@ -337,16 +380,25 @@ def transpose_rows(ptr, length, col, gx, gy, t_ptr, t_row, t_x, t_y):
             c = col[m]
             q = fill[c]
             t_row[q] = i
-            t_x[q] = gx[m]
-            t_y[q] = gy[m]
+            t_entry[q] = m
             fill[c] = q + 1
+
+
+@numba.njit(cache=True)
+def transpose_rows(ptr, length, col, gx, gy, t_ptr, t_row, t_x, t_y, t_entry):
+    """The columns of ``G`` (:func:`gradient_rows`) as rows: column ``c`` is ``t_row, t_x, t_y``
+    over ``t_ptr[c] .. t_ptr[c + 1]`` (:func:`transpose_index`, whose ``t_entry`` it keeps)."""
+    transpose_index(ptr, length, col, t_ptr, t_row, t_entry)
+    for q in range(t_ptr[-1]):
+        t_x[q] = gx[t_entry[q]]
+        t_y[q] = gy[t_entry[q]]
 
 
 @numba.njit(parallel=True, cache=True)
 def normal_row_lengths(unknown, rows, ptr, length, col, t_ptr, t_row, chunks, out):
     """Off-diagonal entries of each row of ``G^T G`` (:func:`normal_matrix`) on the unknowns:
-    the distinct columns ``l != k`` of the rows of ``G`` in ``rows`` that column ``k`` appears
-    in.  The rows are split into ``chunks`` blocks, one marker array each."""
+    the distinct unknown columns ``l != k`` of the rows of ``G`` in ``rows`` that column ``k``
+    appears in.  The rows are split into ``chunks`` blocks, one marker array each."""
     n = unknown.shape[0]
     size = (n + chunks - 1) // chunks
     for c in prange(chunks):
@@ -362,7 +414,7 @@ def normal_row_lengths(unknown, rows, ptr, length, col, t_ptr, t_row, chunks, ou
                     continue
                 for m in range(ptr[i], ptr[i] + length[i]):
                     lc = col[m]
-                    if lc != k and marker[lc] != k:
+                    if lc != k and unknown[lc] and marker[lc] != k:
                         marker[lc] = k
                         count += 1
             out[k] = count
@@ -370,15 +422,18 @@ def normal_row_lengths(unknown, rows, ptr, length, col, t_ptr, t_row, chunks, ou
 
 @numba.njit(parallel=True, cache=True)
 def normal_matrix(
-    unknown, rows, ptr, length, col, gx, gy, t_ptr, t_row, t_x, t_y, shift, chunks, diag, start,
-    row_len, a_col, a_val,
+    unknown, rows, ptr, length, col, v0, v1, v2, t_ptr, t_row, t_entry, sign, count, shift,
+    floor, chunks, diag, start, row_len, a_col, a_val,
 ):  # fmt: skip
-    """The matrix of (C1), ``G^T G + shift I`` over the rows of ``G`` in ``rows``, in the
-    project's row format: ``diag``, and the
-    off-diagonal entries of row ``k`` in ``a_col, a_val`` from ``start[k]`` (``row_len[k]`` of
-    them, room from :func:`normal_row_lengths`); identity rows off the unknowns.  An unknown
-    that no gradient reads (a zero column: a particle without neighbours) is not determined:
-    it becomes Dirichlet (``unknown[k] = False``, an identity row); returns how many."""
+    """``sum_i (count S_i^T S_i + sign V_i^T V_i) + shift I`` over the rows ``i`` in ``rows`` of
+    a row matrix whose entries carry the vectors ``(v0, v1, v2)``, on the ``unknown`` columns,
+    in the project's row format: ``A_kl = sum_i (count delta_kl + sign v_ik . v_il)``.
+    ``diag``, and the off-diagonal entries of row ``k`` in ``a_col, a_val`` from ``start[k]``
+    (``row_len[k]`` of them, room from :func:`normal_row_lengths`); identity rows off the
+    unknowns.  The matrix of (C1) is ``G^T G + shift I``: ``v = (gx, gy, 0)``, ``sign`` 1,
+    ``count`` 0.  A column whose diagonal is at most ``floor`` (0 for ``G^T G``: an unknown no
+    row reads, a particle without neighbours) is not determined: it becomes an identity row and
+    leaves the unknowns (``unknown[k] = False``); returns how many."""
     n = unknown.shape[0]
     size = (n + chunks - 1) // chunks
     zero = 0
@@ -391,35 +446,37 @@ def normal_matrix(
                 diag[k] = 1.0
                 continue
             s0 = start[k]
-            count = 0
+            used = 0
             d = 0.0
             for q in range(t_ptr[k], t_ptr[k + 1]):
                 i = t_row[q]
                 if not rows[i]:
                     continue
-                ax = t_x[q]
-                ay = t_y[q]
-                d += ax * ax + ay * ay
+                e = t_entry[q]
+                a0 = v0[e]
+                a1 = v1[e]
+                a2 = v2[e]
+                d += count + sign * (a0 * a0 + a1 * a1 + a2 * a2)
                 for m in range(ptr[i], ptr[i] + length[i]):
                     lc = col[m]
-                    if lc == k:
+                    if lc == k or not unknown[lc]:
                         continue
-                    v = ax * gx[m] + ay * gy[m]
+                    v = sign * (a0 * v0[m] + a1 * v1[m] + a2 * v2[m])
                     if marker[lc] != k:
                         marker[lc] = k
-                        slot[lc] = s0 + count
-                        a_col[s0 + count] = lc
-                        a_val[s0 + count] = v
-                        count += 1
+                        slot[lc] = s0 + used
+                        a_col[s0 + used] = lc
+                        a_val[s0 + used] = v
+                        used += 1
                     else:
                         a_val[slot[lc]] += v
-            if d <= 0.0:
+            if d <= floor:
                 diag[k] = 1.0
                 unknown[k] = False
                 zero += 1
                 continue
             diag[k] = d + shift
-            row_len[k] = count
+            row_len[k] = used
     return zero
 
 
@@ -488,9 +545,101 @@ def divergence(unknown, t_ptr, t_row, t_x, t_y, velocity, out):
 
 
 #: memory of :class:`ConsistentProjection` per particle (bytes), on top of the method's own:
-#: measured as the bytes of its arrays and its solver's after 0.01 s of the 4 mm dam break
-#: (4,660 particles), 2,573 bytes per particle, rounded up (solver.cost)
-BYTES_PER_PARTICLE = 2600
+#: measured as the bytes of its arrays and its solvers' after 0.01 s of the 4 mm dam break
+#: (4,660 particles), 3,202 bytes per particle, and 6,088 with the conservative gradient
+#: (``CONSERVATIVE_BYTES_PER_PARTICLE``), rounded up (solver.cost)
+BYTES_PER_PARTICLE = 3300
+CONSERVATIVE_BYTES_PER_PARTICLE = 6200
+
+
+@numba.njit(parallel=True, cache=True)
+def row_bases(position, raw_ptr, raw_len, raw_col, psi0, psi1, psi2, row_ok):
+    """For each raw row ``i`` (:func:`raw_gradient_rows`) an orthonormal basis of the linear
+    functions on its entries, ``psi_m = L_i^-1 (1, x_m - x_i, y_m - y_i)`` (three arrays),
+    with ``L_i L_i^T = sum_m phi_m phi_m^T`` (Cholesky), so that the projector onto what is
+    orthogonal to linear functions on the row is ``delta_ml - psi_m . psi_l``
+    (:func:`conserve`).  ``row_ok`` is False for rows with at most 3 entries (no freedom left)
+    or collinear ones."""
+    for i in prange(raw_len.shape[0]):
+        row_ok[i] = False
+        b = raw_ptr[i]
+        e = b + raw_len[i]
+        if e - b <= 3:
+            continue
+        xi = position[raw_col[e - 1], 0]  # the particle itself is the last entry
+        yi = position[raw_col[e - 1], 1]
+        q00 = 0.0
+        q01 = 0.0
+        q02 = 0.0
+        q11 = 0.0
+        q12 = 0.0
+        q22 = 0.0
+        for m in range(b, e):
+            dx = position[raw_col[m], 0] - xi
+            dy = position[raw_col[m], 1] - yi
+            q00 += 1.0
+            q01 += dx
+            q02 += dy
+            q11 += dx * dx
+            q12 += dx * dy
+            q22 += dy * dy
+        l00 = np.sqrt(q00)
+        l10 = q01 / l00
+        l20 = q02 / l00
+        s11 = q11 - l10 * l10
+        if s11 <= 1e-9 * q11:
+            continue
+        l11 = np.sqrt(s11)
+        l21 = (q12 - l20 * l10) / l11
+        s22 = q22 - l20 * l20 - l21 * l21
+        if s22 <= 1e-9 * q22:
+            continue
+        l22 = np.sqrt(s22)
+        for m in range(b, e):
+            dx = position[raw_col[m], 0] - xi
+            dy = position[raw_col[m], 1] - yi
+            a0 = 1.0 / l00
+            a1 = (dx - l10 * a0) / l11
+            a2 = (dy - l20 * a0 - l21 * a1) / l22
+            psi0[m] = a0
+            psi1[m] = a1
+            psi2[m] = a2
+        row_ok[i] = True
+
+
+@numba.njit(parallel=True, cache=True)
+def column_sums(columns, t_ptr, t_entry, values, out):
+    """``out_k = -sum_i values_ik`` over the entries of column ``k`` (a transposed row matrix,
+    :func:`transpose_index`) on ``columns``, 0 elsewhere: what :func:`conserve` must cancel."""
+    for k in prange(columns.shape[0]):
+        s = 0.0
+        if columns[k]:
+            for q in range(t_ptr[k], t_ptr[k + 1]):
+                s += values[t_entry[q]]
+        out[k] = -s
+
+
+@numba.njit(parallel=True, cache=True)
+def conserve(row_ok, raw_ptr, raw_len, raw_col, psi0, psi1, psi2, mu, values):
+    """The least change of the raw rows (:func:`raw_gradient_rows`, one component in
+    ``values``) that keeps each row exact for linear pressures and moves the column sums by
+    ``-mu``-weighted amounts: ``values_im += mu_k(m) - psi_im . sum_l psi_il mu_k(l)`` on the
+    rows in ``row_ok`` (the projection of ``mu`` off the row's linear functions)."""
+    for i in prange(raw_len.shape[0]):
+        if not row_ok[i]:
+            continue
+        b = raw_ptr[i]
+        e = b + raw_len[i]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for m in range(b, e):
+            v = mu[raw_col[m]]
+            s0 += psi0[m] * v
+            s1 += psi1[m] * v
+            s2 += psi2[m] * v
+        for m in range(b, e):
+            values[m] += mu[raw_col[m]] - (psi0[m] * s0 + psi1[m] * s1 + psi2[m] * s2)
 
 
 def _grown(array, size):
@@ -506,10 +655,15 @@ class ConsistentProjection:
 
     :meth:`step` does one projection: the wall condition, ``G``, ``G^T G``, the solve with a
     solver of :data:`solver.pressure.SOLVERS` of its own (the matrix is not the MPS one, so
-    its coarse space is built anew at each step), the wall pressure and ``u``.
+    its coarse space is built anew at each step), the wall pressure and ``u``.  With
+    ``conservative`` the raw gradient is first made conservative (:meth:`make_conservative`).
     """
 
-    def __init__(self, n, solver_name):
+    #: relative residual of the multipliers' solve of :meth:`make_conservative`: the column
+    #: sums are cancelled to this fraction
+    CONSERVE_TOLERANCE = 1e-6
+
+    def __init__(self, n, solver_name, conservative=False):
         from solver.pressure import make_solver
 
         self.total = np.zeros(n)
@@ -520,11 +674,18 @@ class ConsistentProjection:
         self.col = np.zeros(0, np.int64)
         self.gx = np.zeros(0)
         self.gy = np.zeros(0)
+        self.gz = np.zeros(0)  # the third component of normal_matrix's vectors: none
         self.known = np.zeros((n, 2))
+        self.raw_ptr = np.zeros(n + 1, np.int64)
+        self.raw_len = np.zeros(n, np.int64)
+        self.raw_col = np.zeros(0, np.int64)
+        self.raw_x = np.zeros(0)
+        self.raw_y = np.zeros(0)
         self.t_ptr = np.zeros(n + 1, np.int64)
         self.t_row = np.zeros(0, np.int64)
         self.t_x = np.zeros(0)
         self.t_y = np.zeros(0)
+        self.t_entry = np.zeros(0, np.int64)
         self.row_len = np.zeros(n, np.int64)
         self.start = np.zeros(n + 1, np.int64)
         self.a_col = np.zeros(0, np.int32)
@@ -536,6 +697,77 @@ class ConsistentProjection:
         self.chunks = max(1, numba.get_num_threads())
         self.unread = 0  # unknowns no gradient reads at the last step (made Dirichlet)
         self.pinned = 0  # groups pinned at the last step (pin_floating_groups)
+        self.conservative = conservative
+        if conservative:
+            self.columns = np.zeros(n, np.bool_)
+            self.row_ok = np.zeros(n, np.bool_)
+            self.psi = np.zeros((3, 0))  # the rows' bases (row_bases), one row each
+            self.mu = np.zeros((2, n))  # the multipliers of the x and y components
+            self.c_rhs = np.zeros(n)
+            self.c_ptr = np.zeros(n + 1, np.int64)
+            self.c_row = np.zeros(0, np.int64)
+            self.c_entry = np.zeros(0, np.int64)
+            self.c_len = np.zeros(n, np.int64)
+            self.c_start = np.zeros(n + 1, np.int64)
+            self.c_col = np.zeros(0, np.int32)
+            self.c_val = np.zeros(0)
+            self.c_diag = np.zeros(n)
+            self.c_solver = make_solver(solver_name, n)
+            self.c_iterations = 0  # of the two solves of the last step
+
+    def make_conservative(self, position):
+        """Change the raw gradient rows as little as possible (least squares over their
+        entries) so that each row stays exact for linear pressures and each column of a fluid
+        unknown sums to zero: ``-G^T`` of a uniform flow vanishes there, a discrete divergence
+        theorem whose boundary terms the wall and Dirichlet columns carry (after the
+        conservative meshfree operators of Chiu, Wang, Hu & Jameson 2012, SIAM J. Sci. Comput.
+        34, A2896).  The change is ``(I - P_i) S_i mu`` per row (:func:`conserve`), with one
+        multiplier per column and component from ``K mu = -sum_i c_i``, ``K = sum_i S_i^T
+        (I - P_i) S_i`` (:func:`normal_matrix` with the rows' bases :func:`row_bases`), solved
+        by the same kind of solver to :attr:`CONSERVE_TOLERANCE`."""
+        entries = int(self.raw_ptr[-1])
+        if self.psi.shape[1] < entries:
+            self.psi = np.zeros((3, int(entries * 1.25) + 16))
+        self.c_row = _grown(self.c_row, entries)
+        self.c_entry = _grown(self.c_entry, entries)
+        psi = self.psi
+        row_bases(position, self.raw_ptr, self.raw_len, self.raw_col, *psi, self.row_ok)
+        transpose_index(self.raw_ptr, self.raw_len, self.raw_col, self.c_ptr, self.c_row,
+                        self.c_entry)  # fmt: skip
+        self.columns[:] = self.unknown
+        normal_row_lengths(
+            self.columns, self.row_ok, self.raw_ptr, self.raw_len, self.raw_col, self.c_ptr,
+            self.c_row, self.chunks, self.c_len,
+        )  # fmt: skip
+        self.c_start[0] = 0
+        np.cumsum(2 * self.c_len + 1, out=self.c_start[1:])
+        self.c_col = _grown(self.c_col, int(self.c_start[-1]))
+        self.c_val = _grown(self.c_val, int(self.c_start[-1]))
+        normal_matrix(
+            self.columns, self.row_ok, self.raw_ptr, self.raw_len, self.raw_col, *psi,
+            self.c_ptr, self.c_row, self.c_entry, -1.0, 1.0, 0.0, 1e-9,
+            self.chunks, self.c_diag, self.c_start, self.c_len, self.c_col, self.c_val,
+        )  # fmt: skip
+        self.c_solver.setup(
+            self.c_diag, self.c_start, self.c_len, self.c_col, self.c_val, self.columns
+        )
+        self.c_iterations = 0
+        for values, mu in ((self.raw_x, self.mu[0]), (self.raw_y, self.mu[1])):
+            column_sums(self.columns, self.c_ptr, self.c_entry, values, self.c_rhs)
+            # warm-started from the previous step's multipliers (the solver zeroes them off
+            # the columns)
+            iterations, _ = self.c_solver.solve(
+                self.c_rhs, mu, self.CONSERVE_TOLERANCE, 10 * mu.size
+            )
+            self.c_iterations += iterations
+            conserve(self.row_ok, self.raw_ptr, self.raw_len, self.raw_col, *psi, mu, values)
+
+    def _fold(self, position, kind, start, index, radius):
+        fold_rows(
+            position, kind, self.unknown, start, index, self.total, self.offset, radius,
+            self.raw_ptr, self.raw_len, self.raw_col, self.raw_x, self.raw_y, self.ptr,
+            self.length, self.col, self.gx, self.gy, self.known,
+        )  # fmt: skip
 
     def step(
         self, position, kind, unknown, start, index, re, n0, local, corrected, radius,
@@ -562,30 +794,36 @@ class ConsistentProjection:
         self.col = _grown(self.col, entries)
         self.gx = _grown(self.gx, entries)
         self.gy = _grown(self.gy, entries)
+        if self.gz.shape[0] < entries:
+            self.gz = np.zeros(self.gx.shape[0])
+        raw = raw_row_room(start, self.raw_ptr)
+        self.raw_col = _grown(self.raw_col, raw)
+        self.raw_x = _grown(self.raw_x, raw)
+        self.raw_y = _grown(self.raw_y, raw)
+        raw_gradient_rows(
+            position, kind, start, index, re, n0, local, corrected, self.raw_ptr, self.raw_len,
+            self.raw_col, self.raw_x, self.raw_y,
+        )  # fmt: skip
         known = self.known
         # the fluid's unknowns only: the wall pressure is the wall condition's
         np.logical_and(unknown, kind == FLUID, out=self.unknown)
         rows = self.unknown if material_surface else kind == FLUID
         fixed = node_velocity if material_surface else velocity_star
-        gradient_rows(
-            position, kind, self.unknown, start, index, re, n0, local, corrected, self.total,
-            self.offset, radius, self.ptr, self.length, self.col, self.gx, self.gy, known,
-        )  # fmt: skip
+        self._fold(position, kind, start, index, radius)
         self.pinned = pin_floating_groups(
             self.unknown, rows, self.ptr, self.length, self.col, self.gx, self.gy
         )
-        if self.pinned:  # the pinned particles' columns go
-            gradient_rows(
-                position, kind, self.unknown, start, index, re, n0, local, corrected,
-                self.total, self.offset, radius, self.ptr, self.length, self.col, self.gx,
-                self.gy, known,
-            )  # fmt: skip
+        if self.conservative:
+            self.make_conservative(position)
+        if self.pinned or self.conservative:  # the pinned columns go; the changed rows come
+            self._fold(position, kind, start, index, radius)
         self.t_row = _grown(self.t_row, entries)
         self.t_x = _grown(self.t_x, entries)
         self.t_y = _grown(self.t_y, entries)
+        self.t_entry = _grown(self.t_entry, entries)
         transpose_rows(
             self.ptr, self.length, self.col, self.gx, self.gy, self.t_ptr, self.t_row, self.t_x,
-            self.t_y,
+            self.t_y, self.t_entry,
         )  # fmt: skip
         normal_row_lengths(
             self.unknown, rows, self.ptr, self.length, self.col, self.t_ptr, self.t_row,
@@ -598,9 +836,9 @@ class ConsistentProjection:
         self.a_col = _grown(self.a_col, int(self.start[-1]))
         self.a_val = _grown(self.a_val, int(self.start[-1]))
         self.unread = normal_matrix(
-            self.unknown, rows, self.ptr, self.length, self.col, self.gx, self.gy, self.t_ptr,
-            self.t_row, self.t_x, self.t_y, shift, self.chunks, self.diag, self.start,
-            self.row_len, self.a_col, self.a_val,
+            self.unknown, rows, self.ptr, self.length, self.col, self.gx, self.gy, self.gz,
+            self.t_ptr, self.t_row, self.t_entry, 1.0, 0.0, shift, 0.0, self.chunks, self.diag,
+            self.start, self.row_len, self.a_col, self.a_val,
         )  # fmt: skip
         normal_rhs(
             self.unknown, rows, self.t_ptr, self.t_row, self.t_x, self.t_y, velocity_star,

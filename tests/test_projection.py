@@ -282,6 +282,51 @@ def test_memory_estimate_counts_the_consistent_rows():
 
     approximate = load_scene("dambreak", ["method=subflow"])
     consistent = load_scene("dambreak", ["method=subflow", "subflow.projection=consistent"])
+    conservative = load_scene(
+        "dambreak",
+        ["method=subflow", "subflow.projection=consistent",
+         "subflow.projection_gradient=conservative"],
+    )  # fmt: skip
     particles, _ = particle_count(consistent)
     extra = estimate_bytes(consistent) - estimate_bytes(approximate)
     assert extra == pytest.approx(particles * projection.BYTES_PER_PARTICLE)
+    extra = estimate_bytes(conservative) - estimate_bytes(approximate)
+    assert extra == pytest.approx(particles * projection.CONSERVATIVE_BYTES_PER_PARTICLE)
+
+
+def test_conservative_gradient_keeps_its_rows_and_conserves_its_columns():
+    """``projection_gradient: conservative``: the raw rows stay exact for a linear pressure,
+    and ``-G^T`` of a uniform flow vanishes (to the multipliers' tolerance) on the unknowns
+    farther than 2.2 re from the walls, where the corrected gradient leaves ~30 1/s; the
+    projection stays exact (``G^T u = 0``)."""
+    from scipy.spatial import cKDTree
+
+    position, kind, start, index, unknown = _box()
+    n = len(position)
+    rng = np.random.default_rng(11)
+    velocity_star = np.where((kind == FLUID)[:, None], rng.normal(0, 0.1, (n, 2)), 0.0)
+    uniform = np.where((kind == FLUID)[:, None], np.array([1.0, 0.0]), 0.0)
+    far = cKDTree(position[kind == WALL]).query(position)[0] > 2.2 * RE
+    linear = 2.0 * position[:, 0] - 3.0 * position[:, 1] + 1.0
+    spread = {}
+    for conservative in (False, True):
+        solve = projection.ConsistentProjection(n, "deflated_cg", conservative=conservative)
+        out = np.zeros((n, 2))
+        solve.step(
+            position, kind, unknown, start, index, RE, 1.0, True, True, RE, _gravity(n), RHO,
+            1e-3, 0.0, False, velocity_star, np.zeros(n), 1e-12, 2000, out,
+        )  # fmt: skip
+        for i in np.flatnonzero(kind == FLUID):
+            row = slice(solve.raw_ptr[i], solve.raw_ptr[i] + solve.raw_len[i])
+            values = linear[solve.raw_col[row]]
+            assert solve.raw_x[row] @ values == pytest.approx(2.0, abs=1e-9)
+            assert solve.raw_y[row] @ values == pytest.approx(-3.0, abs=1e-9)
+        args = (solve.unknown, solve.t_ptr, solve.t_row, solve.t_x, solve.t_y)
+        divergence, after, before = np.zeros(n), np.zeros(n), np.zeros(n)
+        projection.divergence(*args, uniform, divergence)
+        spread[conservative] = np.sqrt(np.mean(divergence[solve.unknown & far] ** 2))
+        projection.divergence(*args, velocity_star, before)
+        projection.divergence(*args, out, after)
+        assert np.abs(after).max() < 1e-9 * np.abs(before).max()
+    assert spread[False] > 10.0
+    assert spread[True] < 1e-5 * spread[False]

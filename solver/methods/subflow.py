@@ -67,6 +67,16 @@ SUBFLOW_SCHEMA = mapping(
             ["central", "upwind"],
             "central",
         ),
+        "projection_gradient": enum(
+            "Gradient of the consistent projection (projection: consistent): corrected = "
+            "that of eq. (11) as configured; conservative = the same, changed as little as "
+            "possible so that its rows stay exact for linear pressures and its columns on the "
+            "fluid unknowns sum to zero (-G^T of a uniform flow vanishes: Chiu, Wang, Hu & "
+            "Jameson 2012), one more sparse solve per step (solver.projection). Measured, "
+            "docs/subflow.md (issue 39).",
+            ["corrected", "conservative"],
+            "corrected",
+        ),
         "surface_nodes": enum(
             "Fluid Dirichlet particles in the consistent projection (projection: "
             "consistent): material = their u_ALE is the node velocity (they are the free "
@@ -265,7 +275,11 @@ class SubflowMethod(OriginalMethod):
         self.surface_band = np.zeros(n, np.bool_)  # marked by subflow.pressure_system
         self.unknown_ale = np.zeros(n, np.bool_)
         if sf.projection == "consistent":
-            self.consistent = projection.ConsistentProjection(n, sim.config.pressure_solver.method)
+            self.consistent = projection.ConsistentProjection(
+                n,
+                sim.config.pressure_solver.method,
+                conservative=sf.projection_gradient == "conservative",
+            )
         if sf.relaxation == "smoothed":
             # scratch of subflow.relax_towards_smoothed_particles: <u>_i, and no particle left
             # out of the mean but the non-fluid ones
