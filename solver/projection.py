@@ -18,7 +18,8 @@ The pieces, each one kernel below:
 
 - ``G``: the sub-flow's gradient of eq. (11) as configured (:func:`solver.operators.
   corrected_gradient_at` with ``P_j - P_i``: the moment-matrix correction or the MPS
-  normalisation), read as a linear map of the fluid pressure unknowns, :func:`gradient_rows`;
+  normalisation), read as a linear map of the fluid pressure unknowns (:func:`raw_gradient_rows`
+  folded by :func:`fold_rows`);
 - the wall condition: the wall-particle pressure from the fluid's, the Neumann condition of
   Adami, Hu & Adams (2012, J. Comput. Phys. 231, 7057-7075, eq. 27) with the kernel of eq. (2),
   ``P_w = sum_f w_wf (P_f + rho f_wf . (r_w - r_f)) / sum_f w_wf`` over the fluid within
@@ -43,17 +44,23 @@ from solver.operators import DIM, weight_within
 
 
 @numba.njit(parallel=True, cache=True)
-def wall_extrapolation(position, kind, start, index, radius, body_force, density, total, offset):
+def wall_extrapolation(
+    position, kind, start, index, radius, body_force, density, total, offset, weight
+):
     """The wall condition's weights (Adami, Hu & Adams 2012, eq. 27), per wall particle ``w``:
-    ``total[w] = sum_f w_wf`` over the fluid particles ``f`` within ``radius`` (kernel eq. 2)
-    and ``offset[w] = sum_f w_wf rho f_wf . (r_w - r_f) / total[w]``, with ``f_wf`` the mean of
-    the body force at ``w`` and at ``f`` (exact for a body force linear in position: the
-    translating and the rolling tank frame).  Zero for other particles and walls without fluid.
-    """
+    ``weight[k] = w_wf / total[w]`` in the slot ``k`` of ``w``'s near-list row for each fluid
+    particle ``f = index[k]`` within ``radius`` (kernel eq. 2; 0 in the other slots of every
+    row), ``total[w] = sum_f w_wf`` and ``offset[w] = sum_f w_wf rho f_wf . (r_w - r_f) /
+    total[w]``, with ``f_wf`` the mean of the body force at ``w`` and at ``f`` (exact for a
+    body force linear in position: the translating and the rolling tank frame).  ``total`` and
+    ``offset`` are zero for other particles and walls without fluid.  The pressure of a wall
+    is then ``sum_k weight[k] P_index[k] + offset[w]`` (:func:`wall_pressure`)."""
     radius2 = radius * radius
     for w in prange(position.shape[0]):
         total[w] = 0.0
         offset[w] = 0.0
+        for k in range(start[w], start[w + 1]):
+            weight[k] = 0.0
         if kind[w] != WALL:
             continue
         s = 0.0
@@ -67,22 +74,25 @@ def wall_extrapolation(position, kind, start, index, radius, body_force, density
             r2 = dx * dx + dy * dy
             if r2 >= radius2 or r2 <= 0.0:
                 continue
-            weight = weight_within(np.sqrt(r2), radius)
+            wf = weight_within(np.sqrt(r2), radius)
             fx = 0.5 * (body_force[w, 0] + body_force[f, 0])
             fy = 0.5 * (body_force[w, 1] + body_force[f, 1])
-            s += weight
-            b += weight * density * (fx * dx + fy * dy)
+            weight[k] = wf
+            s += wf
+            b += wf * density * (fx * dx + fy * dy)
         if s > 0.0:
             total[w] = s
             offset[w] = b / s
+            for k in range(start[w], start[w + 1]):
+                weight[k] /= s
 
 
 @numba.njit(parallel=True, cache=True)
-def wall_pressure(position, kind, pressure, start, index, radius, total, offset):
-    """``P_w = sum_f w_wf P_f / total[w] + offset[w]`` on every wall particle with fluid within
-    ``radius`` (the wall condition, :func:`wall_extrapolation`); 0 on the other walls."""
-    radius2 = radius * radius
-    for w in prange(position.shape[0]):
+def wall_pressure(kind, pressure, start, index, total, offset, weight):
+    """``P_w = sum_f w_wf P_f / total[w] + offset[w]`` on every wall particle with fluid in
+    reach (the wall condition, with the weights of :func:`wall_extrapolation`); 0 on the
+    other walls."""
+    for w in prange(kind.shape[0]):
         if kind[w] != WALL:
             continue
         if total[w] <= 0.0:
@@ -90,25 +100,18 @@ def wall_pressure(position, kind, pressure, start, index, radius, total, offset)
             continue
         s = 0.0
         for k in range(start[w], start[w + 1]):
-            f = index[k]
-            if kind[f] != FLUID:
-                continue
-            dx = position[w, 0] - position[f, 0]
-            dy = position[w, 1] - position[f, 1]
-            r2 = dx * dx + dy * dy
-            if r2 >= radius2 or r2 <= 0.0:
-                continue
-            s += weight_within(np.sqrt(r2), radius) * pressure[f]
-        pressure[w] = s / total[w] + offset[w]
+            if weight[k] > 0.0:
+                s += weight[k] * pressure[index[k]]
+        pressure[w] = s + offset[w]
 
 
 @numba.njit(parallel=True, cache=True)
-def gradient_row_bound(position, kind, start, index, re, total, radius, out):
-    """An upper bound of the entries of each fluid row of ``G`` (:func:`gradient_rows`): one for
+def gradient_row_bound(position, kind, start, index, re, total, weight, out):
+    """An upper bound of the entries of each fluid row of ``G`` (:func:`fold_rows`): one for
     the particle itself, one per fluid neighbour within ``re`` and, per wall neighbour, one per
-    fluid particle within ``radius`` of that wall.  0 for other particles."""
+    fluid particle of its wall condition (``weight``, :func:`wall_extrapolation`).  0 for
+    other particles."""
     re2 = re * re
-    radius2 = radius * radius
     for i in prange(position.shape[0]):
         out[i] = 0
         if kind[i] != FLUID:
@@ -127,12 +130,8 @@ def gradient_row_bound(position, kind, start, index, re, total, radius, out):
                 count += 1
             elif total[j] > 0.0:
                 for m in range(start[j], start[j + 1]):
-                    f = index[m]
-                    if kind[f] == FLUID:
-                        ex = position[f, 0] - position[j, 0]
-                        ey = position[f, 1] - position[j, 1]
-                        if ex * ex + ey * ey < radius2:
-                            count += 1
+                    if weight[m] > 0.0:
+                        count += 1
         out[i] = count
 
 
@@ -230,18 +229,17 @@ def raw_gradient_rows(
 
 @numba.njit(parallel=True, cache=True)
 def fold_rows(
-    position, kind, unknown, start, index, total, offset, radius, raw_ptr, raw_len, raw_col,
-    raw_x, raw_y, ptr, length, col, gx, gy, known,
+    kind, unknown, start, index, total, offset, weight, raw_ptr, raw_len, raw_col, raw_x, raw_y,
+    ptr, length, col, gx, gy, known,
 ):  # fmt: skip
     """The gradient as a linear map of the pressure unknowns, ``grad P_i = sum_m G_m
     P_col[m] + known_i`` over the row ``ptr[i] .. ptr[i] + length[i]``, from the raw rows of
     :func:`raw_gradient_rows`: a Dirichlet particle (not ``unknown``) has ``P = 0`` and no
-    column; a wall neighbour's pressure is the wall condition's ``sum_f w_wf P_f / total +
+    column; a wall neighbour's pressure is the wall condition's ``sum_f weight_wf P_f +
     offset`` (:func:`wall_extrapolation`), whose ``offset`` goes into ``known``.  Rows of
     non-fluid particles are empty; ``ptr`` holds room for :func:`gradient_row_bound`
     entries."""
-    radius2 = radius * radius
-    for i in prange(position.shape[0]):
+    for i in prange(kind.shape[0]):
         length[i] = 0
         known[i, 0] = 0.0
         known[i, 1] = 0.0
@@ -264,16 +262,10 @@ def fold_rows(
             kx += cx * offset[j]
             ky += cy * offset[j]
             for m in range(start[j], start[j + 1]):
+                e = weight[m]
                 fl = index[m]
-                if kind[fl] != FLUID or not unknown[fl]:
-                    continue
-                ex = position[fl, 0] - position[j, 0]
-                ey = position[fl, 1] - position[j, 1]
-                s2 = ex * ex + ey * ey
-                if s2 >= radius2 or s2 <= 0.0:
-                    continue
-                e = weight_within(np.sqrt(s2), radius) / total[j]
-                n = _add(p0, n, col, gx, gy, fl, cx * e, cy * e)
+                if e > 0.0 and unknown[fl]:
+                    n = _add(p0, n, col, gx, gy, fl, cx * e, cy * e)
         length[i] = n
         known[i, 0] = kx
         known[i, 1] = ky
@@ -285,29 +277,6 @@ def raw_row_room(start, raw_ptr):
     raw_ptr[0] = 0
     np.cumsum(np.diff(start) + 1, out=raw_ptr[1:])
     return int(raw_ptr[-1])
-
-
-def gradient_rows(
-    position, kind, unknown, start, index, re, n0, local, corrected, total, offset, radius, ptr,
-    length, col, gx, gy, known,
-):  # fmt: skip
-    """:func:`raw_gradient_rows` folded by :func:`fold_rows` in one call (scratch arrays of its
-    own): the gradient of eq. (11) at every fluid particle as a linear map of the pressure
-    unknowns, with the wall condition and ``P = 0`` on the Dirichlet particles."""
-    n = position.shape[0]
-    raw_ptr = np.zeros(n + 1, np.int64)
-    entries = raw_row_room(start, raw_ptr)
-    raw_len = np.zeros(n, np.int64)
-    raw_col = np.zeros(entries, np.int64)
-    raw_x, raw_y = np.zeros(entries), np.zeros(entries)
-    raw_gradient_rows(
-        position, kind, start, index, re, n0, local, corrected, raw_ptr, raw_len, raw_col,
-        raw_x, raw_y,
-    )  # fmt: skip
-    fold_rows(
-        position, kind, unknown, start, index, total, offset, radius, raw_ptr, raw_len, raw_col,
-        raw_x, raw_y, ptr, length, col, gx, gy, known,
-    )  # fmt: skip
 
 
 @numba.njit(cache=True)
@@ -386,7 +355,7 @@ def transpose_index(ptr, length, col, t_ptr, t_row, t_entry):
 
 @numba.njit(cache=True)
 def transpose_rows(ptr, length, col, gx, gy, t_ptr, t_row, t_x, t_y, t_entry):
-    """The columns of ``G`` (:func:`gradient_rows`) as rows: column ``c`` is ``t_row, t_x, t_y``
+    """The columns of ``G`` (:func:`fold_rows`) as rows: column ``c`` is ``t_row, t_x, t_y``
     over ``t_ptr[c] .. t_ptr[c + 1]`` (:func:`transpose_index`, whose ``t_entry`` it keeps)."""
     transpose_index(ptr, length, col, t_ptr, t_row, t_entry)
     for q in range(t_ptr[-1]):
@@ -668,6 +637,7 @@ class ConsistentProjection:
 
         self.total = np.zeros(n)
         self.offset = np.zeros(n)
+        self.weight = np.zeros(0)  # the wall condition's, in near-list slots
         self.bound = np.zeros(n, np.int64)
         self.ptr = np.zeros(n + 1, np.int64)
         self.length = np.zeros(n, np.int64)
@@ -762,9 +732,9 @@ class ConsistentProjection:
             self.c_iterations += iterations
             conserve(self.row_ok, self.raw_ptr, self.raw_len, self.raw_col, *psi, mu, values)
 
-    def _fold(self, position, kind, start, index, radius):
+    def _fold(self, kind, start, index):
         fold_rows(
-            position, kind, self.unknown, start, index, self.total, self.offset, radius,
+            kind, self.unknown, start, index, self.total, self.offset, self.weight,
             self.raw_ptr, self.raw_len, self.raw_col, self.raw_x, self.raw_y, self.ptr,
             self.length, self.col, self.gx, self.gy, self.known,
         )  # fmt: skip
@@ -784,10 +754,12 @@ class ConsistentProjection:
         (``G^T u = 0`` over all fluid rows, the projection over the unknowns' rows only);
         otherwise ``P`` minimises ``|u|`` over every fluid row.  Returns ``(iterations,
         relative residual)``."""
+        self.weight = _grown(self.weight, index.shape[0])
         wall_extrapolation(
-            position, kind, start, index, radius, body_force, density, self.total, self.offset
-        )
-        gradient_row_bound(position, kind, start, index, re, self.total, radius, self.bound)
+            position, kind, start, index, radius, body_force, density, self.total, self.offset,
+            self.weight,
+        )  # fmt: skip
+        gradient_row_bound(position, kind, start, index, re, self.total, self.weight, self.bound)
         self.ptr[0] = 0
         np.cumsum(self.bound, out=self.ptr[1:])
         entries = int(self.ptr[-1])
@@ -809,14 +781,14 @@ class ConsistentProjection:
         np.logical_and(unknown, kind == FLUID, out=self.unknown)
         rows = self.unknown if material_surface else kind == FLUID
         fixed = node_velocity if material_surface else velocity_star
-        self._fold(position, kind, start, index, radius)
+        self._fold(kind, start, index)
         self.pinned = pin_floating_groups(
             self.unknown, rows, self.ptr, self.length, self.col, self.gx, self.gy
         )
         if self.conservative:
             self.make_conservative(position)
         if self.pinned or self.conservative:  # the pinned columns go; the changed rows come
-            self._fold(position, kind, start, index, radius)
+            self._fold(kind, start, index)
         self.t_row = _grown(self.t_row, entries)
         self.t_x = _grown(self.t_x, entries)
         self.t_y = _grown(self.t_y, entries)
@@ -853,5 +825,5 @@ class ConsistentProjection:
             kind, rows, self.ptr, self.length, self.col, self.gx, self.gy, known, pressure,
             velocity_star, fixed, density, dt, out,
         )  # fmt: skip
-        wall_pressure(position, kind, pressure, start, index, radius, self.total, self.offset)
+        wall_pressure(kind, pressure, start, index, self.total, self.offset, self.weight)
         return result

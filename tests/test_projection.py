@@ -43,23 +43,33 @@ def _box(jitter=0.15, seed=3, nx=14, ny=10, layers=2):
 
 
 def _rows(position, kind, start, index, unknown, body_force):
-    """``G`` of the box as (ptr, length, col, gx, gy, known, total, offset)."""
+    """``G`` of the box, raw rows folded: (ptr, length, col, gx, gy, known, total, offset,
+    weight)."""
     n = len(position)
-    total, offset = np.zeros(n), np.zeros(n)
-    projection.wall_extrapolation(position, kind, start, index, RE, body_force, RHO, total, offset)
+    total, offset, weight = np.zeros(n), np.zeros(n), np.zeros(index.size)
+    projection.wall_extrapolation(
+        position, kind, start, index, RE, body_force, RHO, total, offset, weight
+    )
     bound = np.zeros(n, np.int64)
-    projection.gradient_row_bound(position, kind, start, index, RE, total, RE, bound)
+    projection.gradient_row_bound(position, kind, start, index, RE, total, weight, bound)
     ptr = np.concatenate([[0], np.cumsum(bound)])
+    raw_ptr = np.zeros(n + 1, np.int64)
+    entries = projection.raw_row_room(start, raw_ptr)
+    raw_len, raw_col = np.zeros(n, np.int64), np.zeros(entries, np.int64)
+    raw_x, raw_y = np.zeros(entries), np.zeros(entries)
+    projection.raw_gradient_rows(
+        position, kind, start, index, RE, 1.0, True, True, raw_ptr, raw_len, raw_col, raw_x, raw_y
+    )
     length = np.zeros(n, np.int64)
     col = np.zeros(ptr[-1], np.int64)
     gx, gy = np.zeros(ptr[-1]), np.zeros(ptr[-1])
     known = np.zeros((n, 2))
     fluid_unknown = unknown & (kind == FLUID)
-    projection.gradient_rows(
-        position, kind, fluid_unknown, start, index, RE, 1.0, True, True, total, offset, RE,
-        ptr, length, col, gx, gy, known,
+    projection.fold_rows(
+        kind, fluid_unknown, start, index, total, offset, weight, raw_ptr, raw_len, raw_col,
+        raw_x, raw_y, ptr, length, col, gx, gy, known,
     )  # fmt: skip
-    return ptr, length, col, gx, gy, known, total, offset
+    return ptr, length, col, gx, gy, known, total, offset, weight
 
 
 def _dense(ptr, length, col, gx, gy, n):
@@ -84,10 +94,12 @@ def test_wall_condition_reproduces_a_hydrostatic_and_a_quadratic_pressure():
     for a, b in ((0.0, 0.0), (3.0, -2.0)):
         force = np.column_stack([a * x, b * y - G])  # f = grad(a x^2 / 2 + b y^2 / 2 - g y)
         exact = RHO * (a * x**2 / 2 + b * y**2 / 2 - G * y) + 5000.0
-        total, offset = np.zeros(n), np.zeros(n)
-        projection.wall_extrapolation(position, kind, start, index, RE, force, RHO, total, offset)
+        total, offset, weight = np.zeros(n), np.zeros(n), np.zeros(index.size)
+        projection.wall_extrapolation(
+            position, kind, start, index, RE, force, RHO, total, offset, weight
+        )
         pressure = np.where(kind == FLUID, exact, 0.0)
-        projection.wall_pressure(position, kind, pressure, start, index, RE, total, offset)
+        projection.wall_pressure(kind, pressure, start, index, total, offset, weight)
         walls = (kind == WALL) & (total > 0)
         assert walls.sum() > 40
         assert np.abs(pressure[walls] - exact[walls]).max() < 1e-9 * np.abs(exact).max()
@@ -99,12 +111,12 @@ def test_gradient_rows_are_the_subflow_gradient_with_the_wall_condition():
     correction) of the full pressure: Dirichlet particles at 0, walls from the wall condition."""
     position, kind, start, index, unknown = _box()
     n = len(position)
-    ptr, length, col, gx, gy, known, total, offset = _rows(
+    ptr, length, col, gx, gy, known, total, offset, weight = _rows(
         position, kind, start, index, unknown, _gravity(n)
     )
     rng = np.random.default_rng(7)
     pressure = np.where((kind == FLUID) & unknown, rng.uniform(0, 3000, n), 0.0)
-    projection.wall_pressure(position, kind, pressure, start, index, RE, total, offset)
+    projection.wall_pressure(kind, pressure, start, index, total, offset, weight)
     fluid = np.flatnonzero(kind == FLUID)
     for i in fluid:
         expected = corrected_gradient_at(

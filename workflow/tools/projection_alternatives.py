@@ -125,19 +125,13 @@ def effective(gx, gy, sim, position, unknown, start, index, re):
     """``G`` on the fluid unknowns with the wall pressure from the fluid's: ``(F, k)`` with
     ``F`` (2 n_fluid x n_unknown) and the known part ``k``."""
     kind, n = sim.kind, sim.kind.size
-    total, offset = np.zeros(n), np.zeros(n)
+    total, offset, weight = np.zeros(n), np.zeros(n), np.zeros(index.size)
     projection.wall_extrapolation(
-        position, kind, start, index, re, sim.method.body_force, sim.density, total, offset
-    )
-    r, c, v = [], [], []
-    for w in np.flatnonzero((kind == WALL) & (total > 0)):
-        for f in index[start[w] : start[w + 1]]:
-            dist = np.hypot(*(position[w] - position[f]))
-            if kind[f] == FLUID and 0.0 < dist < re:
-                r.append(w)
-                c.append(f)
-                v.append(weight_within(dist, re) / total[w])
-    extrapolate = sp.csr_matrix((v, (r, c)), shape=(n, n))
+        position, kind, start, index, re, sim.method.body_force, sim.density, total, offset,
+        weight,
+    )  # fmt: skip
+    rows = np.repeat(np.arange(n), np.diff(start))
+    extrapolate = sp.csr_matrix((weight, (rows, index)), shape=(n, n))
     walls = sp.diags((kind == WALL).astype(float))
     columns = np.flatnonzero(unknown)
     pick = sp.csr_matrix((np.ones(columns.size), (columns, np.arange(columns.size))),
