@@ -353,16 +353,6 @@ def transpose_index(ptr, length, col, t_ptr, t_row, t_entry):
             fill[c] = q + 1
 
 
-@numba.njit(cache=True)
-def transpose_rows(ptr, length, col, gx, gy, t_ptr, t_row, t_x, t_y, t_entry):
-    """The columns of ``G`` (:func:`fold_rows`) as rows: column ``c`` is ``t_row, t_x, t_y``
-    over ``t_ptr[c] .. t_ptr[c + 1]`` (:func:`transpose_index`, whose ``t_entry`` it keeps)."""
-    transpose_index(ptr, length, col, t_ptr, t_row, t_entry)
-    for q in range(t_ptr[-1]):
-        t_x[q] = gx[t_entry[q]]
-        t_y[q] = gy[t_entry[q]]
-
-
 @numba.njit(parallel=True, cache=True)
 def normal_row_lengths(unknown, rows, ptr, length, col, t_ptr, t_row, chunks, out):
     """Off-diagonal entries of each row of ``G^T G`` (:func:`normal_matrix`) on the unknowns:
@@ -451,8 +441,8 @@ def normal_matrix(
 
 @numba.njit(parallel=True, cache=True)
 def normal_rhs(
-    unknown, rows, t_ptr, t_row, t_x, t_y, velocity_star, known, fixed_velocity, density, dt,
-    out,
+    unknown, rows, t_ptr, t_row, t_entry, gx, gy, velocity_star, known, fixed_velocity, density,
+    dt, out,
 ):  # fmt: skip
     """The right-hand side of (C1) without the history term: ``out_k = sum_i G_ik .
     (rho / dt u*_i - k_i)`` over the rows in ``rows`` plus ``rho / dt sum_i G_ik . u_i`` over
@@ -464,11 +454,13 @@ def normal_rhs(
         if unknown[k]:
             for q in range(t_ptr[k], t_ptr[k + 1]):
                 i = t_row[q]
+                cx = gx[t_entry[q]]
+                cy = gy[t_entry[q]]
                 if rows[i]:
-                    s += t_x[q] * (a * velocity_star[i, 0] - known[i, 0])
-                    s += t_y[q] * (a * velocity_star[i, 1] - known[i, 1])
+                    s += cx * (a * velocity_star[i, 0] - known[i, 0])
+                    s += cy * (a * velocity_star[i, 1] - known[i, 1])
                 else:
-                    s += a * (t_x[q] * fixed_velocity[i, 0] + t_y[q] * fixed_velocity[i, 1])
+                    s += a * (cx * fixed_velocity[i, 0] + cy * fixed_velocity[i, 1])
         out[k] = s
 
 
@@ -501,7 +493,7 @@ def project(
 
 
 @numba.njit(parallel=True, cache=True)
-def divergence(unknown, t_ptr, t_row, t_x, t_y, velocity, out):
+def divergence(unknown, t_ptr, t_row, t_entry, gx, gy, velocity, out):
     """``(G^T u)_k`` on the unknowns (``-D u``, the divergence adjoint to ``G``), 0 elsewhere:
     what the consistent projection drives to zero."""
     for k in prange(unknown.shape[0]):
@@ -509,7 +501,8 @@ def divergence(unknown, t_ptr, t_row, t_x, t_y, velocity, out):
         if unknown[k]:
             for q in range(t_ptr[k], t_ptr[k + 1]):
                 i = t_row[q]
-                s += t_x[q] * velocity[i, 0] + t_y[q] * velocity[i, 1]
+                e = t_entry[q]
+                s += gx[e] * velocity[i, 0] + gy[e] * velocity[i, 1]
         out[k] = s
 
 
@@ -653,8 +646,6 @@ class ConsistentProjection:
         self.raw_y = np.zeros(0)
         self.t_ptr = np.zeros(n + 1, np.int64)
         self.t_row = np.zeros(0, np.int64)
-        self.t_x = np.zeros(0)
-        self.t_y = np.zeros(0)
         self.t_entry = np.zeros(0, np.int64)
         self.row_len = np.zeros(n, np.int64)
         self.start = np.zeros(n + 1, np.int64)
@@ -790,13 +781,8 @@ class ConsistentProjection:
         if self.pinned or self.conservative:  # the pinned columns go; the changed rows come
             self._fold(kind, start, index)
         self.t_row = _grown(self.t_row, entries)
-        self.t_x = _grown(self.t_x, entries)
-        self.t_y = _grown(self.t_y, entries)
         self.t_entry = _grown(self.t_entry, entries)
-        transpose_rows(
-            self.ptr, self.length, self.col, self.gx, self.gy, self.t_ptr, self.t_row, self.t_x,
-            self.t_y, self.t_entry,
-        )  # fmt: skip
+        transpose_index(self.ptr, self.length, self.col, self.t_ptr, self.t_row, self.t_entry)
         normal_row_lengths(
             self.unknown, rows, self.ptr, self.length, self.col, self.t_ptr, self.t_row,
             self.chunks, self.row_len,
@@ -813,8 +799,8 @@ class ConsistentProjection:
             self.start, self.row_len, self.a_col, self.a_val,
         )  # fmt: skip
         normal_rhs(
-            self.unknown, rows, self.t_ptr, self.t_row, self.t_x, self.t_y, velocity_star,
-            known, fixed, density, dt, self.rhs,
+            self.unknown, rows, self.t_ptr, self.t_row, self.t_entry, self.gx, self.gy,
+            velocity_star, known, fixed, density, dt, self.rhs,
         )  # fmt: skip
         if history:
             self.rhs[self.unknown] += shift * pressure[self.unknown]

@@ -154,7 +154,7 @@ def test_one_projection_leaves_no_divergence_on_a_disordered_arrangement(materia
     solver, _, kind, _, velocity_star, node_velocity, _, out, residual = _projection(material)
     n = kind.size
     before, after = np.zeros(n), np.zeros(n)
-    args = (solver.unknown, solver.t_ptr, solver.t_row, solver.t_x, solver.t_y)
+    args = (solver.unknown, solver.t_ptr, solver.t_row, solver.t_entry, solver.gx, solver.gy)
     if material:  # the surface rows carry the node velocity in both
         surface = (kind == FLUID) & ~solver.unknown
         velocity_star = velocity_star.copy()
@@ -174,7 +174,7 @@ def test_every_pressure_solver_solves_the_consistent_system(name):
     solver, _, kind, _, velocity_star, _, _, out, _ = _projection(tolerance=1e-11, solver_name=name)
     n = kind.size
     before, after = np.zeros(n), np.zeros(n)
-    args = (solver.unknown, solver.t_ptr, solver.t_row, solver.t_x, solver.t_y)
+    args = (solver.unknown, solver.t_ptr, solver.t_row, solver.t_entry, solver.gx, solver.gy)
     projection.divergence(*args, velocity_star, before)
     projection.divergence(*args, out, after)
     assert np.any(solver.a_val > 0.0)
@@ -333,7 +333,7 @@ def test_conservative_gradient_keeps_its_rows_and_conserves_its_columns():
             values = linear[solve.raw_col[row]]
             assert solve.raw_x[row] @ values == pytest.approx(2.0, abs=1e-9)
             assert solve.raw_y[row] @ values == pytest.approx(-3.0, abs=1e-9)
-        args = (solve.unknown, solve.t_ptr, solve.t_row, solve.t_x, solve.t_y)
+        args = (solve.unknown, solve.t_ptr, solve.t_row, solve.t_entry, solve.gx, solve.gy)
         divergence, after, before = np.zeros(n), np.zeros(n), np.zeros(n)
         projection.divergence(*args, uniform, divergence)
         spread[conservative] = np.sqrt(np.mean(divergence[solve.unknown & far] ** 2))

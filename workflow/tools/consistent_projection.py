@@ -302,7 +302,14 @@ def report_adjoint(l0, after):
         velocity = np.column_stack([ux, np.zeros_like(ux)])
         adjoint = np.zeros(kind.size)
         projection.divergence(
-            solve.unknown, solve.t_ptr, solve.t_row, solve.t_x, solve.t_y, velocity, adjoint
+            solve.unknown,
+            solve.t_ptr,
+            solve.t_row,
+            solve.t_entry,
+            solve.gx,
+            solve.gy,
+            velocity,
+            adjoint,
         )
         d_adjoint = -adjoint[inner]
         d_mps = np.array([divergence_at(
@@ -332,7 +339,7 @@ def report_particle_flow(name, l0, after):
     start, index = sim.neighbours(lat.re_gradient)
     unknowns = np.flatnonzero(solve.unknown)
     adjoint = np.zeros(kind.size)
-    args = (solve.unknown, solve.t_ptr, solve.t_row, solve.t_x, solve.t_y)
+    args = (solve.unknown, solve.t_ptr, solve.t_row, solve.t_entry, solve.gx, solve.gy)
     projection.divergence(*args, velocity, adjoint)
     corrected = np.array([divergence_at(
         i, position, velocity, kind, NON_DUMMY, start, index, lat.re_gradient,
