@@ -41,6 +41,7 @@ from numba import prange
 
 from solver.kinds import DUMMY, FLUID, WALL
 from solver.operators import DIM, weight_within
+from solver.pressure.poisson import find_root
 
 
 @numba.njit(parallel=True, cache=True)
@@ -280,14 +281,6 @@ def raw_row_room(start, raw_ptr):
 
 
 @numba.njit(cache=True)
-def _root(parent, i):
-    while parent[i] != i:
-        parent[i] = parent[parent[i]]
-        i = parent[i]
-    return i
-
-
-@numba.njit(cache=True)
 def pin_floating_groups(unknown, rows, ptr, length, col, gx, gy):
     """Make one particle Dirichlet in every group of unknowns whose constant pressure no
     gradient sees (a null mode of ``G^T G``: a group out of reach of every Dirichlet particle).
@@ -307,12 +300,12 @@ def pin_floating_groups(unknown, rows, ptr, length, col, gx, gy):
         sx = 0.0
         sy = 0.0
         size = 0.0
-        first = _root(parent, col[b])
+        first = find_root(parent, col[b])
         for m in range(b, e):
             sx += gx[m]
             sy += gy[m]
             size += abs(gx[m]) + abs(gy[m])
-            r = _root(parent, col[m])
+            r = find_root(parent, col[m])
             if r != first:
                 low = min(r, first)
                 parent[max(r, first)] = low
@@ -321,10 +314,10 @@ def pin_floating_groups(unknown, rows, ptr, length, col, gx, gy):
             anchored[first] = True
     for i in range(n):  # carry the marks to the final roots
         if anchored[i]:
-            anchored[_root(parent, i)] = True
+            anchored[find_root(parent, i)] = True
     pinned = 0
     for i in range(n):
-        if unknown[i] and _root(parent, i) == i and not anchored[i]:
+        if unknown[i] and find_root(parent, i) == i and not anchored[i]:
             unknown[i] = False
             pinned += 1
     return pinned

@@ -94,7 +94,9 @@ def assemble_poisson(
 
 
 @numba.njit(cache=True)
-def _find(parent, i):
+def find_root(parent, i):
+    """The root of ``i`` in the union-find forest ``parent``, halving the path on the way
+    (also used by :func:`solver.projection.pin_floating_groups`)."""
     while parent[i] != i:
         parent[i] = parent[parent[i]]
         i = parent[i]
@@ -114,8 +116,8 @@ def pin_isolated_groups(unknown, diag, start, row_len, col, val):
         if not unknown[i]:
             continue
         for k in range(start[i], start[i] + row_len[i]):
-            a = _find(parent, i)
-            b = _find(parent, col[k])
+            a = find_root(parent, i)
+            b = find_root(parent, col[k])
             if a != b:
                 parent[max(a, b)] = min(a, b)
     anchored = np.zeros(n, np.bool_)
@@ -126,10 +128,10 @@ def pin_isolated_groups(unknown, diag, start, row_len, col, val):
         for k in range(start[i], start[i] + row_len[i]):
             off -= val[k]
         if diag[i] > off * (1.0 + 1e-12):
-            anchored[_find(parent, i)] = True
+            anchored[find_root(parent, i)] = True
     pinned = 0
     for i in range(n):
-        if unknown[i] and _find(parent, i) == i and not anchored[i]:
+        if unknown[i] and find_root(parent, i) == i and not anchored[i]:
             # i is the lowest index of its group: it becomes the group's pressure reference
             unknown[i] = False
             pinned += 1
