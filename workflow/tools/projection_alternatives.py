@@ -37,31 +37,28 @@ from consistent_projection import consistent_run  # the tool beside this one
 from scipy.spatial import cKDTree
 
 from solver import projection
-from solver.kinds import DUMMY, FLUID, WALL
-from solver.operators import weight_within
+from solver.kinds import FLUID, WALL
 
 DT = 1e-4  # s: the projection's dt (the change of u does not depend on it)
 
 
-def gradient_rows(position, kind, start, index, re):
+def gradient_rows(position, kind, start, index, lattice):
     """The corrected gradient of eq. (11) at every fluid particle over the non-dummy
-    neighbours, ``{i: (columns, coefficients (m x 2))}``, the particle itself included."""
+    neighbours (:func:`solver.projection.raw_gradient_rows`), ``{i: (columns, coefficients
+    (m x 2))}``, the particle itself last."""
+    n = kind.size
+    ptr = np.zeros(n + 1, np.int64)
+    entries = projection.raw_row_room(start, ptr)
+    length, col = np.zeros(n, np.int64), np.zeros(entries, np.int64)
+    gx, gy = np.zeros(entries), np.zeros(entries)
+    projection.raw_gradient_rows(
+        position, kind, start, index, lattice.re_gradient, lattice.n0_gradient, True, True, ptr,
+        length, col, gx, gy,
+    )  # fmt: skip
     rows = {}
     for i in np.flatnonzero(kind == FLUID):
-        near, terms = [], []
-        moment = np.zeros((2, 2))
-        for j in index[start[i] : start[i + 1]]:
-            d = position[j] - position[i]
-            r2 = d @ d
-            if kind[j] == DUMMY or not 0.0 < r2 < re * re:
-                continue
-            f = weight_within(np.sqrt(r2), re) / r2
-            moment += f * np.outer(d, d)
-            near.append(j)
-            terms.append(f * d)
-        coefficients = np.array(terms) @ np.linalg.inv(moment)  # (M^-1 f d)^T, M symmetric
-        columns = np.array(near + [i])
-        rows[i] = (columns, np.vstack([coefficients, -coefficients.sum(axis=0)]))
+        row = slice(ptr[i], ptr[i] + length[i])
+        rows[i] = (col[row].copy(), np.column_stack([gx[row], gy[row]]))
     return rows
 
 
@@ -165,7 +162,7 @@ def main(name="dambreak", l0=0.008, after=0.08):
     edge = cKDTree(position[(kind == WALL) | (fluid & ~unknown)]).query(position)[0]
     interior = fluid & unknown & (edge > 2 * re)
     u_star = np.concatenate([sim.velocity[fluid, 0], sim.velocity[fluid, 1]])
-    rows = gradient_rows(position, kind, start, index, re)
+    rows = gradient_rows(position, kind, start, index, lat)
     print(f"{name}, l0 = {l0} m, t = {after} s: {fluid.sum()} fluid, {unknown.sum()} unknowns, "
           f"{interior.sum()} of them farther than 2 re from walls and the surface")  # fmt: skip
     uniform = np.where(fluid, 1.0, 0.0)
