@@ -283,6 +283,20 @@ def corrected_gradient_at(
 
 
 @numba.njit(inline="always")
+def gradient_factor(mxx, mxy, myy, norm, corrected):
+    """The factor ``T`` of the gradient ``T sum_j w (phi_j - phi_i) r_ij / r^2`` from the moment
+    sums ``M = sum_j w r_ij r_ij^T / r^2``: ``M^-1`` with ``corrected`` and a well-conditioned
+    ``M`` (the moment-matrix correction, exact for linear fields), else ``d / norm`` (eq. 1;
+    1 where ``norm`` is not positive).  Returns ``(txx, txy, tyy)`` of the symmetric ``T``; as
+    :func:`corrected_gradient_at` applies it (that one keeps its own arithmetic, bit for bit)."""
+    det = mxx * myy - mxy * mxy
+    if corrected and det > 1e-3 * (mxx + myy) ** 2:
+        return myy / det, -mxy / det, mxx / det
+    scale = DIM / norm if norm > 0.0 else 1.0
+    return scale, 0.0, scale
+
+
+@numba.njit(inline="always")
 def velocity_laplacian_gradient_sums_at(
     i, position, values, kind, start, index, re_laplacian, re_laplacian2, re_gradient, re_gradient2
 ):
@@ -390,18 +404,11 @@ def upwind_convection_at(i, position, values, kind, start, index, re, re2, rel_x
         dv_hi = max(dv_hi, dv)
     if wsum == 0.0:
         return 0.0, 0.0
-    det = mxx * myy - mxy * mxy
-    if det > 1e-3 * (mxx + myy) ** 2:
-        ax = (myy * gux - mxy * guy) / det
-        ay = (mxx * guy - mxy * gux) / det
-        bx = (myy * gvx - mxy * gvy) / det
-        by = (mxx * gvy - mxy * gvx) / det
-    else:
-        s = DIM / wsum
-        ax = s * gux
-        ay = s * guy
-        bx = s * gvx
-        by = s * gvy
+    txx, txy, tyy = gradient_factor(mxx, mxy, myy, wsum, True)
+    ax = txx * gux + txy * guy
+    ay = txy * gux + tyy * guy
+    bx = txx * gvx + txy * gvy
+    by = txy * gvx + tyy * gvy
     cx = rel_x * ax + rel_y * ay
     cy = rel_x * bx + rel_y * by
     # the step's change -dt c within the upstream range of u_j - u_i

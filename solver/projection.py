@@ -40,7 +40,7 @@ import numpy as np
 from numba import prange
 
 from solver.kinds import DUMMY, FLUID, WALL
-from solver.operators import DIM, weight_within
+from solver.operators import gradient_factor, weight_within
 from solver.pressure.poisson import find_root
 
 
@@ -190,18 +190,7 @@ def raw_gradient_rows(
             mxx += f * dx * dx
             mxy += f * dx * dy
             myy += f * dy * dy
-        det = mxx * myy - mxy * mxy
-        # T = [[txx, txy], [txy, tyy]]
-        if corrected and det > 1e-3 * (mxx + myy) ** 2:
-            txx = myy / det
-            txy = -mxy / det
-            tyy = mxx / det
-        else:
-            norm = wsum if local else n0
-            scale = DIM / norm if norm > 0.0 else 1.0
-            txx = scale
-            txy = 0.0
-            tyy = scale
+        txx, txy, tyy = gradient_factor(mxx, mxy, myy, wsum if local else n0, corrected)
         p0 = raw_ptr[i]
         n = 0
         self_x = 0.0
