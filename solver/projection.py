@@ -490,7 +490,7 @@ def divergence(unknown, t_ptr, t_row, t_entry, gx, gy, velocity, out):
 
 #: memory of :class:`ConsistentProjection` per particle (bytes), on top of the method's own:
 #: measured as the bytes of its arrays and its solvers' after 0.01 s of the 4 mm dam break
-#: (4,660 particles), 3,202 bytes per particle, and 6,088 with the conservative gradient
+#: (4,660 particles), 3,196 bytes per particle, and 6,083 with the conservative gradient
 #: (``CONSERVATIVE_BYTES_PER_PARTICLE``), rounded up (solver.cost)
 BYTES_PER_PARTICLE = 3300
 CONSERVATIVE_BYTES_PER_PARTICLE = 6200
