@@ -387,7 +387,7 @@ class SubflowMethod(OriginalMethod):
                 dt, unknown, shift if compressible else 0.0, compressible, node_velocity
             )
         else:
-            self.approximate_step(dt, unknown, shift, compressible)
+            self.approximate_step(dt, unknown, shift, compressible, coef)
         if sf.surface_velocity != "free":
             band = self.surface_band
             if sf.surface_velocity == "particle":
@@ -412,14 +412,14 @@ class SubflowMethod(OriginalMethod):
                 sf.reset_criterion == "speed",
             )
 
-    def approximate_step(self, dt, unknown, shift, compressible):
+    def approximate_step(self, dt, unknown, shift, compressible, coef):
         """Eqs. (9)-(11) as printed (``subflow.projection: approximate``): the right-hand side
-        from the divergence of eq. (9), the Laplacian of eq. (3), the gradient of eq. (11)."""
+        from the divergence of eq. (9), the Laplacian of eq. (3) (coefficient ``coef``, that of
+        the step's eq. 8), the gradient of eq. (11)."""
         sim = self.sim
         lat = sim.lattice
         sf = sim.config.subflow
         ps = sim.config.pressure_solver
-        coef = 2.0 * DIM / (lat.lambda_laplacian * lat.n0_laplacian)
         # the MPS solve of this step is done and nothing reads its matrix again, so eq. (10) is
         # assembled into the same buffers (in the same neighbour pass as its right-hand side)
         # and set up in the same solver object (work space, aggregation buffers): one set, not
